@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.25)
+project(predictive_display LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 23)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Protobuf REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
+pkg_check_modules(GLES REQUIRED IMPORTED_TARGET glesv2)
+
+# OpenCV 4.6 headers do arithmetic between different enums, which C++23 warns about.
+# Silence that one warning wherever OpenCV is used, not all warnings.
+add_library(pd_opencv INTERFACE)
+target_link_libraries(pd_opencv INTERFACE opencv_core opencv_imgproc opencv_imgcodecs)
+target_compile_options(pd_opencv INTERFACE -Wno-deprecated-enum-enum-conversion)
+
+# Layers, bottom up. Each library links only the layers below it, so the build enforces
+# the dependency graph of DESIGN.md.
+add_subdirectory(firmware_iface)   # pd_firmware_iface: std only
+add_subdirectory(drivers)          # pd_drivers: firmware_iface
+add_subdirectory(core)             # pd_core_*: drivers' interfaces
+add_subdirectory(mocks)            # pd_mocks: firmware_iface, drivers' interfaces, core/geometry, core/render
+add_subdirectory(console)          # programs
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

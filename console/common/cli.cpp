@@ -1,0 +1,69 @@
+#include "console/common/cli.h"
+
+#include <charconv>
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace pd::cli {
+
+std::expected<void, std::string> parse(int argc, char** argv, const std::vector<Flag>& flags) {
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg.rfind("--", 0) != 0) return std::unexpected(fmt::format("{}: unexpected argument (flags start with --)", arg));
+    std::string name = arg.substr(2), value;
+    bool has_inline = false;
+    if (const auto eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      has_inline = true;
+    }
+    const Flag* flag = nullptr;
+    for (const auto& f : flags)
+      if (f.name == name) flag = &f;
+    if (!flag) return std::unexpected(fmt::format("--{}: unknown flag (see --help)", name));
+    if (flag->takes_value && !has_inline) {
+      if (i + 1 >= argc) return std::unexpected(fmt::format("--{}: needs a value", name));
+      value = argv[++i];
+    } else if (!flag->takes_value && has_inline) {
+      return std::unexpected(fmt::format("--{}: takes no value", name));
+    }
+    if (auto r = flag->apply(value); !r) return std::unexpected(fmt::format("--{}: {}", name, r.error()));
+  }
+  return {};
+}
+
+std::string usage(const std::string& program, const std::string& summary, const std::vector<Flag>& flags) {
+  std::string out = fmt::format("usage: {} [flags]\n{}\n\nflags:\n", program, summary);
+  for (const auto& f : flags)
+    out += fmt::format("  --{:<16} {}\n", f.name + (f.takes_value ? " V" : ""), f.help);
+  return out;
+}
+
+std::expected<double, std::string> parse_double(const std::string& s, double min, double max) {
+  double v = 0;
+  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || p != s.data() + s.size() || !std::isfinite(v))
+    return std::unexpected(fmt::format("expected a number, got '{}'", s));
+  if (v < min || v > max) return std::unexpected(fmt::format("{} is outside [{}, {}]", s, min, max));
+  return v;
+}
+
+std::expected<int64_t, std::string> parse_int(const std::string& s, int64_t min, int64_t max) {
+  int64_t v = 0;
+  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || p != s.data() + s.size()) return std::unexpected(fmt::format("expected an integer, got '{}'", s));
+  if (v < min || v > max) return std::unexpected(fmt::format("{} is outside [{}, {}]", s, min, max));
+  return v;
+}
+
+std::expected<std::pair<int, int>, std::string> parse_size(const std::string& s, int min, int max) {
+  const auto x = s.find('x');
+  if (x == std::string::npos) return std::unexpected(fmt::format("expected WxH, got '{}'", s));
+  auto w = parse_int(s.substr(0, x), min, max);
+  auto h = parse_int(s.substr(x + 1), min, max);
+  if (!w || !h) return std::unexpected(fmt::format("expected WxH with each in [{}, {}], got '{}'", min, max, s));
+  return std::pair<int, int>{static_cast<int>(*w), static_cast<int>(*h)};
+}
+
+}  // namespace pd::cli

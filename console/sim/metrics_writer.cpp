@@ -1,0 +1,63 @@
+#include "console/sim/metrics_writer.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <numeric>
+
+#include <fmt/format.h>
+
+namespace pd::sim {
+namespace {
+
+double mean(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double idx = p * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(idx);
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+}  // namespace
+
+nlohmann::json metrics_json(const SimOptions& o, const SimResult& r) {
+  nlohmann::json j;
+  j["duration_s"] = o.duration_s;
+  j["delay_s"] = o.delay_s;
+  j["frames"] = r.frames;
+  j["moving_frames"] = r.moving_frames;
+  j["seed"] = o.seed;
+  j["size"] = {o.width, o.height};
+  j["renderer"] = r.renderer;
+  nlohmann::json modes = nlohmann::json::object();
+  for (const auto& [name, s] : r.modes)
+    modes[name] = {{"psnr_db", mean(s.psnr)},
+                   {"ssim", mean(s.ssim)},
+                   {"psnr_db_moving", mean(s.psnr_moving)},
+                   {"ssim_moving", mean(s.ssim_moving)}};
+  j["modes"] = modes;
+  j["mode_frames"] = r.mode_frames;
+  j["timing"] = {{"predict_ms_p50", percentile(r.predict_ms, 0.50)},
+                 {"predict_ms_p99", percentile(r.predict_ms, 0.99)}};
+  j["counters"] = r.counters;
+  return j;
+}
+
+std::expected<void, std::string> write_metrics(const std::string& path, const nlohmann::json& metrics) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) return std::unexpected(fmt::format("{}: cannot open for writing", tmp));
+    f << metrics.dump(2) << "\n";
+    if (!f.flush()) return std::unexpected(fmt::format("{}: write failed", tmp));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) return std::unexpected(fmt::format("{}: rename failed", path));
+  return {};
+}
+
+}  // namespace pd::sim

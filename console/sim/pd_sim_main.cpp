@@ -1,0 +1,109 @@
+// pd-sim: the whole rig on mock hardware in one process, scored against ground truth.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "console/common/cli.h"
+#include "console/sim/metrics_writer.h"
+#include "console/sim/rig_sim.h"
+
+int main(int argc, char** argv) {
+  using namespace pd;
+  sim::SimOptions o;
+  bool help = false;
+  auto number = [](double& target, double lo, double hi) {
+    return [&target, lo, hi](const std::string& v) -> std::expected<void, std::string> {
+      auto d = cli::parse_double(v, lo, hi);
+      if (!d) return std::unexpected(d.error());
+      target = *d;
+      return {};
+    };
+  };
+  const std::vector<cli::Flag> flags = {
+      {"duration", true, "simulated seconds of the standard motion (default 10)", number(o.duration_s, 0.1, 3600)},
+      {"delay", true, "round-trip link delay in seconds (default 0.3)", number(o.delay_s, 0.0, 10.0)},
+      {"jitter", true, "extra one-way delay, uniform in [0, J] seconds (default 0.005)", number(o.jitter_s, 0.0, 1.0)},
+      {"loss", true, "probability a link message is lost (default 0)", number(o.loss, 0.0, 0.9)},
+      {"out", true, "output folder (default pd-sim-out)",
+       [&](const std::string& v) -> std::expected<void, std::string> {
+         if (v.empty()) return std::unexpected(std::string("needs a folder name"));
+         o.out_dir = v;
+         return {};
+       }},
+      {"size", true, "image size WxH (default 640x480)",
+       [&](const std::string& v) -> std::expected<void, std::string> {
+         auto s = cli::parse_size(v, 64, 4096);
+         if (!s) return std::unexpected(s.error());
+         if (s->first % 2 || s->second % 2) return std::unexpected(fmt::format("width and height must be even, got '{}'", v));
+         o.width = s->first, o.height = s->second;
+         return {};
+       }},
+      {"seed", true, "seed for noise, jitter and loss (default 1)",
+       [&](const std::string& v) -> std::expected<void, std::string> {
+         auto s = cli::parse_int(v, 0, INT64_MAX);
+         if (!s) return std::unexpected(s.error());
+         o.seed = static_cast<uint64_t>(*s);
+         return {};
+       }},
+      {"save-frames", false, "write every displayed frame: ground truth | delayed | plane",
+       [&](const std::string&) -> std::expected<void, std::string> {
+         o.save_frames = true;
+         return {};
+       }},
+      {"help", false, "this text",
+       [&](const std::string&) -> std::expected<void, std::string> {
+         help = true;
+         return {};
+       }},
+  };
+  if (auto r = cli::parse(argc, argv, flags); !r) {
+    fmt::print(stderr, "pd-sim: {}\n", r.error());
+    return 2;
+  }
+  if (help) {
+    fmt::print("{}", cli::usage("pd-sim",
+                                "Runs both sites and the mock rig (Phantom, WAM on CAN, camera) on a simulated clock\n"
+                                "and scores each predictive-display mode against the true view at the desired pose.\n"
+                                "Writes OUT/metrics.json and OUT/frames/*.png (every 30th frame, or all with "
+                                "--save-frames).",
+                                flags));
+    return 0;
+  }
+
+  const bool tty = ::isatty(STDERR_FILENO);
+  int last_decile = -1;
+  auto progress = [&](double f) {
+    if (tty) {
+      fmt::print(stderr, "\rpd-sim: {:5.1f}% of {:.1f} s simulated", 100.0 * f, o.duration_s);
+    } else if (static_cast<int>(f * 10) != last_decile) {
+      last_decile = static_cast<int>(f * 10);
+      fmt::print(stderr, "pd-sim: {}% of {:.1f} s simulated\n", last_decile * 10, o.duration_s);
+    }
+  };
+  auto result = sim::run_simulation(o, progress);
+  if (tty) fmt::print(stderr, "\n");
+  if (!result) {
+    fmt::print(stderr, "pd-sim: {}\n", result.error());
+    return 1;
+  }
+  const auto metrics = sim::metrics_json(o, *result);
+  const std::string path = (std::filesystem::path(o.out_dir) / "metrics.json").string();
+  if (auto w = sim::write_metrics(path, metrics); !w) {
+    fmt::print(stderr, "pd-sim: {} (check that the folder is writable)\n", w.error());
+    return 1;
+  }
+  const auto& m = metrics["modes"];
+  fmt::print("pd-sim: {} frames ({} moving) on {}\n", result->frames, result->moving_frames, result->renderer);
+  for (const auto& name : {"delayed", "plane"})
+    if (m.contains(name))
+      fmt::print("  {:8} PSNR {:6.2f} dB (moving {:6.2f})  SSIM {:.3f} (moving {:.3f})\n", name,
+                 m[name]["psnr_db"].get<double>(), m[name]["psnr_db_moving"].get<double>(), m[name]["ssim"].get<double>(),
+                 m[name]["ssim_moving"].get<double>());
+  fmt::print("  predict p50 {:.2f} ms, p99 {:.2f} ms\n", metrics["timing"]["predict_ms_p50"].get<double>(),
+             metrics["timing"]["predict_ms_p99"].get<double>());
+  fmt::print("wrote {} and {} frames in {}/frames\n", path, result->saved_frames.size(), o.out_dir);
+  return 0;
+}

@@ -1,0 +1,193 @@
+#include "console/sim/rig_sim.h"
+
+#include <chrono>
+#include <filesystem>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "console/sim/scripted_operator.h"
+#include "console/sim/standard_motion.h"
+#include "core/geometry/arm_kinematics.h"
+#include "core/predict/image_quality.h"
+#include "core/predict/predictor.h"
+#include "core/render/egl_context.h"
+#include "core/site/operator_site.h"
+#include "core/link/sim_link.h"
+#include "core/site/remote_site.h"
+#include "drivers/camera/camera_driver.h"
+#include "drivers/phantom/phantom_driver.h"
+#include "drivers/wam/wam_driver.h"
+#include "mocks/camera/sim_camera_source.h"
+#include "mocks/phantom/sim_phantom_bridge.h"
+#include "mocks/wam/sim_arm.h"
+
+namespace pd::sim {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+cv::Mat side_by_side(const cv::Mat& truth, const cv::Mat& delayed, const cv::Mat& plane) {
+  cv::Mat out;
+  cv::hconcat(std::vector<cv::Mat>{truth, delayed, plane}, out);
+  const char* labels[] = {"ground truth", "delayed", "plane"};
+  for (int i = 0; i < 3; ++i)
+    cv::putText(out, labels[i], {i * truth.cols + 8, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {255, 255, 0}, 2);
+  cv::cvtColor(out, out, cv::COLOR_RGB2BGR);
+  return out;
+}
+
+void score(ModeScores& s, const cv::Mat& img, const cv::Mat& truth, bool moving) {
+  const double p = predict::psnr_db(img, truth), q = predict::ssim(img, truth);
+  s.psnr.push_back(p);
+  s.ssim.push_back(q);
+  if (moving) {
+    s.psnr_moving.push_back(p);
+    s.ssim_moving.push_back(q);
+  }
+}
+
+}  // namespace
+
+std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const Progress& progress) {
+  SimResult result;
+  SimClock clock;
+
+  // Rendering: one headless GL context for the mock camera and the ground truth.
+  auto gl = render::EglContext::create_headless();
+  if (!gl) return std::unexpected(gl.error());
+  result.renderer = fmt::format("{} ({})", (*gl)->renderer(), (*gl)->platform());
+  const auto scene = mocks::SyntheticScene::workbench();
+  const geo::CameraIntrinsics camera = geo::CameraIntrinsics::elbow_camera(o.width, o.height);
+  auto renderer = mocks::SceneRenderer::create(scene, camera);
+  if (!renderer) return std::unexpected(renderer.error());
+
+  // The arm: a 6-DOF camera carrier on simulated pucks, camera on the last link.
+  const geo::Pose hand_eye = geo::make_pose(geo::rot_x(1.5 * kDeg) * geo::rot_y(-1.0 * kDeg), {0.0, 0.04, 0.03});
+  const geo::GantryKinematics kin(hand_eye, 1.0);
+  const geo::Pose home = geo::look_at({0.0, 0.0, 0.85}, {0.0, 0.0, 0.0}, {0.0, -1.0, 0.0});
+  const auto q_home = kin.solve(home, std::vector<double>(6, 0.0));
+  if (!q_home) return std::unexpected(std::string("the home camera pose is out of the arm's reach"));
+  mocks::SimArm arm(mocks::SimArmSpec::carrier6(*q_home));
+  drivers::WamDriver wam(arm.bus(), clock, drivers::WamConfig::carrier6());
+
+  mocks::SimCameraSource camera_source(clock, **renderer, [&] { return kin.camera_pose(arm.q()); },
+                                       {o.camera_fps, o.noise_sigma, o.seed});
+  drivers::CameraDriver camera_driver(camera_source, 0);
+
+  link::SimLink link(clock, {o.delay_s, 0.5, o.jitter_s, o.loss}, o.seed);
+  site::RemoteConfig remote_config;
+  remote_config.camera = camera;
+  site::RemoteSite remote(clock, wam, camera_driver, kin, link.remote_end(), remote_config);
+  // Waking the pucks takes a while of (simulated) time; the operator arrives after it.
+  if (auto r = remote.start(); !r) return std::unexpected("remote site: " + r.error());
+
+  // The operator: the master's encoders start at an arbitrary zero, as after power-up.
+  const TimePoint start = clock.now();
+  const teleop::TeleopConfig teleop_config;
+  const geo::PhantomJoints inkwell{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  const geo::PhantomJoints hand_home{0.0, 0.25, 0.45, 0.0, 0.0, 0.0};
+  ScriptedOperator human(StandardMotion::make(scene, home), teleop_config, home, start, inkwell, hand_home);
+  const std::array<int32_t, 6> encoder_zero{
+      static_cast<int32_t>(o.seed * 7919 % 20000) - 10000, 1234, -4321, 321, -123, 77};
+  mocks::SimPhantomBridge bridge(clock, [&](TimePoint t) { return human.hand(t); }, encoder_zero);
+  drivers::PhantomCalibration calibration;
+  calibration.inkwell_angles = inkwell;
+  drivers::PhantomDriver master(bridge, clock, calibration);
+
+  site::OperatorSite op(clock, master, link.operator_end(), teleop_config, home);
+  predict::Predictor predictor({0.8 * kin.reach(), 8}, camera);
+
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(fs::path(o.out_dir) / "frames", ec);
+  if (ec) return std::unexpected(fmt::format("{}: cannot create: {}", o.out_dir, ec.message()));
+
+  const Duration tick = std::chrono::milliseconds(1);
+  const Duration display_period = from_seconds(1.0 / o.display_hz);
+  const TimePoint t0 = clock.now();
+  const TimePoint end = t0 + from_seconds(o.duration_s);
+  TimePoint next_display = t0;
+  cv::Mat truth;
+  int displayed = 0;
+  for (int64_t k = 1; clock.now() < end; ++k) {
+    clock.advance_to(t0 + k * tick);
+    arm.step(seconds(tick));
+    op.master_tick();
+    if (k % 10 == 0) op.send_command();
+    if (k % 2 == 0) remote.control_tick(0.002);
+    remote.camera_tick();
+    op.receive();
+    if (clock.now() < next_display) continue;
+    next_display += display_period;
+    ++displayed;
+    if (progress) progress(seconds(clock.now() - t0) / o.duration_s);
+    const auto& newest = op.newest_frame();
+    if (!newest) continue;   // nothing has arrived yet: nothing to show or score
+
+    const geo::Pose desired = op.desired();
+    const auto t_start = std::chrono::steady_clock::now();
+    const predict::Prediction pred = predictor.predict(*newest, desired);
+    result.predict_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
+
+    if (auto r = (*renderer)->render(desired, truth); !r) return std::unexpected("ground truth: " + r.error());
+    const bool moving =
+        (desired.translation() - newest->T_world_camera.translation()).norm() > 0.01 ||
+        geo::rotation_angle(desired.linear(), newest->T_world_camera.linear()) > 1.0 * kDeg;
+    ++result.frames;
+    if (moving) ++result.moving_frames;
+    score(result.modes["delayed"], newest->rgb, truth, moving);
+    // The predictor's output is scored as "plane" (the richest mode so far); the frames where
+    // it fell back to the delayed image are counted, not hidden.
+    score(result.modes["plane"], pred.rgb, truth, moving);
+    ++result.mode_frames[std::string(predict::mode_name(pred.mode))];
+
+    if (o.save_frames || (o.preview_every > 0 && result.frames % o.preview_every == 1)) {
+      const std::string path = (fs::path(o.out_dir) / "frames" / fmt::format("frame_{:05d}.png", result.frames)).string();
+      if (!cv::imwrite(path, side_by_side(truth, newest->rgb, pred.rgb)))
+        return std::unexpected(fmt::format("{}: could not write the PNG", path));
+      result.saved_frames.push_back(path);
+    }
+  }
+  remote.stop();
+
+  const auto ac = wam.counters();
+  const auto mc = master.counters();
+  const auto cc = camera_driver.counters();
+  const auto& rc = remote.counters();
+  const auto& oc = op.counters();
+  result.counters = {
+      {"arm.cycles", double(ac.cycles)},
+      {"arm.missing_replies", double(ac.missing_replies)},
+      {"arm.bad_frames", double(ac.bad_frames)},
+      {"arm.saturated_torques", double(ac.saturated_torques)},
+      {"arm.watchdog_holds", double(ac.watchdog_holds)},
+      {"can.frames_from_host", double(arm.bus().counters().host_frames)},
+      {"can.frames_from_pucks", double(arm.bus().counters().node_frames)},
+      {"master.reports", double(mc.reports)},
+      {"master.bad_reports", double(mc.bad_reports)},
+      {"master.sequence_gaps", double(mc.sequence_gaps)},
+      {"master.unreachable_samples", double(human.unreachable())},
+      {"camera.frames", double(cc.frames)},
+      {"camera.dropped", double(cc.dropped)},
+      {"link.up.sent", double(link.up.counters().sent)},
+      {"link.up.lost", double(link.up.counters().lost)},
+      {"link.down.sent", double(link.down.counters().sent)},
+      {"link.down.lost", double(link.down.counters().lost)},
+      {"link.down.bytes", double(link.down.counters().bytes)},
+      {"remote.commands", double(rc.commands)},
+      {"remote.ik_failures", double(rc.ik_failures)},
+      {"remote.arm_errors", double(rc.arm_errors)},
+      {"operator.frames_received", double(oc.frames_received)},
+      {"operator.frames_rejected", double(oc.frames_rejected)},
+      {"display.frames", double(displayed)},
+  };
+  if (wam.state().lifecycle == drivers::ArmLifecycle::Fault)
+    return std::unexpected("the arm faulted during the run: " + wam.state().fault);
+  return result;
+}
+
+}  // namespace pd::sim

@@ -1,0 +1,34 @@
+# The PD engine. Knows devices only through drivers' interfaces; never a backend.
+add_library(pd_geometry STATIC
+  geometry/pose.cpp
+  geometry/camera_model.cpp
+  geometry/phantom_kinematics.cpp
+  geometry/arm_kinematics.cpp)
+target_link_libraries(pd_geometry PUBLIC Eigen3::Eigen)
+target_include_directories(pd_geometry PUBLIC ${PROJECT_SOURCE_DIR})
+
+add_library(pd_teleop STATIC
+  teleop/teleop_mapping.cpp
+  teleop/pose_limiter.cpp)
+target_link_libraries(pd_teleop PUBLIC pd_geometry pd_drivers)
+
+add_subdirectory(link)
+
+add_library(pd_render STATIC
+  render/egl_context.cpp
+  render/gl_program.cpp
+  render/offscreen_target.cpp)
+target_link_libraries(pd_render PUBLIC PkgConfig::EGL PkgConfig::GLES fmt::fmt)
+target_include_directories(pd_render PUBLIC ${PROJECT_SOURCE_DIR})
+
+add_library(pd_predict STATIC
+  predict/scene_plane.cpp
+  predict/plane_warp.cpp
+  predict/image_quality.cpp
+  predict/predictor.cpp)
+target_link_libraries(pd_predict PUBLIC pd_geometry pd_drivers pd_opencv)
+
+add_library(pd_site STATIC
+  site/remote_site.cpp
+  site/operator_site.cpp)
+target_link_libraries(pd_site PUBLIC pd_teleop pd_link pd_predict pd_drivers)

@@ -1,0 +1,26 @@
+#pragma once
+// Serialization of link messages and conversions between them and the core's value types.
+#include <expected>
+#include <string>
+
+#include "core/geometry/camera_model.h"
+#include "core/geometry/pose.h"
+#include "core/link/messages.pb.h"
+#include "drivers/clock.h"
+
+namespace pd::link {
+
+constexpr uint32_t kSchemaVersion = 1;
+
+std::string encode(const msg::Envelope& e);
+// Refuses bytes that do not parse and envelopes of another schema version, saying which.
+std::expected<msg::Envelope, std::string> decode(std::string_view bytes);
+
+msg::Pose to_msg(const geo::Pose& p);
+geo::Pose from_msg(const msg::Pose& m);
+msg::Intrinsics to_msg(const geo::CameraIntrinsics& c);
+geo::CameraIntrinsics from_msg(const msg::Intrinsics& m);
+int64_t to_ns(TimePoint t);
+TimePoint from_ns(int64_t ns);
+
+}  // namespace pd::link

@@ -1,0 +1,53 @@
+#pragma once
+// The operator site: reads the master, maps it to a desired camera pose, sends commands, and
+// keeps the newest frame from the remote site for the predictor.
+#include <optional>
+
+#include "core/geometry/phantom_kinematics.h"
+#include "core/link/transport.h"
+#include "core/predict/predictor.h"
+#include "core/teleop/teleop_mapping.h"
+#include "drivers/clock.h"
+#include "drivers/phantom/master_device.h"
+
+namespace pd::site {
+
+struct OperatorCounters {
+  uint64_t master_samples = 0;
+  uint64_t master_errors = 0;
+  uint64_t commands_sent = 0;
+  uint64_t frames_received = 0;
+  uint64_t frames_rejected = 0;   // wrong size or encoding
+  uint64_t stale_frames = 0;      // older than one already held
+};
+
+class OperatorSite {
+ public:
+  OperatorSite(Clock& clock, drivers::MasterDevice& master, link::Transport& link, teleop::TeleopConfig teleop,
+               const geo::Pose& initial_camera);
+  // Reads every master report that is due; call at the master's rate.
+  void master_tick();
+  void send_command();
+  // Takes what the link delivered.
+  void receive();
+  const geo::Pose& desired() const { return teleop_.desired(); }
+  bool clutched() const { return clutched_; }
+  const std::optional<predict::ReceivedFrame>& newest_frame() const { return newest_; }
+  const OperatorCounters& counters() const { return counters_; }
+  const std::string& last_error() const { return last_error_; }
+  TimePoint last_master_time() const { return last_master_time_; }
+
+ private:
+  Clock& clock_;
+  drivers::MasterDevice& master_;
+  link::Transport& link_;
+  teleop::TeleopMapping teleop_;
+  bool clutched_ = true;
+  uint64_t sequence_ = 0;
+  TimePoint last_master_time_{};
+  std::optional<predict::ReceivedFrame> newest_;
+  OperatorCounters counters_;
+  std::string last_error_;
+};
+
+}  // namespace pd::site

@@ -1,0 +1,141 @@
+#include "core/site/remote_site.h"
+
+#include <fmt/format.h>
+
+#include "core/link/codec.h"
+
+namespace pd::site {
+
+RemoteSite::RemoteSite(Clock& clock, drivers::Arm& arm, drivers::Camera& camera, const geo::ArmKinematics& kin,
+                       link::Transport& link, RemoteConfig config)
+    : clock_(clock),
+      arm_(arm),
+      camera_(camera),
+      kin_(kin),
+      link_(link),
+      config_(config),
+      limiter_(config.limits, geo::Pose::Identity()),
+      target_(geo::Pose::Identity()) {}
+
+std::expected<void, std::string> RemoteSite::start() {
+  if (auto r = arm_.configure(); !r) return std::unexpected(r.error());
+  if (auto r = arm_.activate(); !r) return std::unexpected(r.error());
+  const auto s = arm_.state();
+  const geo::Pose here = kin_.camera_pose(s.q);
+  limiter_.reset(here);
+  target_ = here;
+  q_cmd_prev_ = s.q;
+  qd_cmd_prev_.assign(s.q.size(), 0.0);
+  history_.emplace_back(s.time, s.q);
+  last_command_time_ = clock_.now();
+  return {};
+}
+
+void RemoteSite::take_commands() {
+  for (auto& e : link_.receive()) {
+    if (!e.has_command()) continue;
+    const auto& c = e.command();
+    if (c.sequence() <= last_sequence_) {
+      ++counters_.stale_commands;
+      continue;
+    }
+    last_sequence_ = c.sequence();
+    ++counters_.commands;
+    last_command_time_ = clock_.now();
+    if (!c.clutch()) target_ = link::from_msg(c.desired_camera());
+  }
+}
+
+void RemoteSite::control_tick(double dt) {
+  take_commands();
+  const TimePoint now = clock_.now();
+  // A silent operator link means nobody is watching: stop where we are.
+  if (now - last_command_time_ > config_.command_timeout) target_ = limiter_.pose();
+  const geo::Pose& pose = limiter_.step(target_, dt);
+  auto q = kin_.solve(pose, q_cmd_prev_);
+  if (!q) {
+    ++counters_.ik_failures;
+    q = q_cmd_prev_;
+  }
+  drivers::ArmCommand cmd;
+  cmd.time = now;
+  cmd.q = *q;
+  cmd.qd.resize(q->size());
+  cmd.qdd.resize(q->size());
+  for (size_t i = 0; i < q->size(); ++i) {
+    cmd.qd[i] = dt > 0 ? ((*q)[i] - q_cmd_prev_[i]) / dt : 0.0;
+    cmd.qdd[i] = dt > 0 ? (cmd.qd[i] - qd_cmd_prev_[i]) / dt : 0.0;
+  }
+  q_cmd_prev_ = cmd.q;
+  qd_cmd_prev_ = cmd.qd;
+  if (auto w = arm_.write(cmd); !w) {
+    ++counters_.arm_errors;
+    last_error_ = w.error();
+  }
+  auto s = arm_.cycle();
+  if (!s) {
+    ++counters_.arm_errors;
+    last_error_ = s.error();
+    return;
+  }
+  history_.emplace_back(s->time, s->q);
+  while (history_.size() > 2 && history_.front().first < now - std::chrono::seconds(1)) history_.pop_front();
+
+  if (now >= next_arm_state_) {
+    next_arm_state_ = now + config_.arm_state_period;
+    link::msg::Envelope e;
+    auto* a = e.mutable_arm_state();
+    a->set_time_ns(link::to_ns(s->time));
+    for (double v : s->q) a->add_q(v);
+    for (double v : s->qd) a->add_qd(v);
+    a->set_lifecycle(s->lifecycle == drivers::ArmLifecycle::Active ? "active"
+                     : s->lifecycle == drivers::ArmLifecycle::Fault ? "fault"
+                                                                    : "idle");
+    a->set_fault(s->fault);
+    a->set_last_command_sequence(last_sequence_);
+    link_.send(std::move(e));
+  }
+}
+
+std::optional<geo::Pose> RemoteSite::camera_pose_at(TimePoint t) const {
+  if (history_.empty()) return std::nullopt;
+  if (t <= history_.front().first) return kin_.camera_pose(history_.front().second);
+  for (size_t i = 1; i < history_.size(); ++i) {
+    if (history_[i].first < t) continue;
+    const auto& [t0, q0] = history_[i - 1];
+    const auto& [t1, q1] = history_[i];
+    const double s = t1 > t0 ? seconds(t - t0) / seconds(t1 - t0) : 1.0;
+    std::vector<double> q(q0.size());
+    for (size_t j = 0; j < q.size(); ++j) q[j] = q0[j] + s * (q1[j] - q0[j]);
+    return kin_.camera_pose(q);
+  }
+  return kin_.camera_pose(history_.back().second);
+}
+
+void RemoteSite::camera_tick() {
+  auto f = camera_.next(std::chrono::milliseconds(0));
+  if (!f) {
+    ++counters_.camera_errors;
+    last_error_ = f.error();
+    return;
+  }
+  if (!*f) return;
+  const drivers::Frame& frame = **f;
+  const auto pose = camera_pose_at(frame.capture_time);
+  if (!pose) return;
+  link::msg::Envelope e;
+  auto* m = e.mutable_frame();
+  m->set_sequence(frame.sequence);
+  m->set_camera_id(frame.camera_id);
+  m->set_capture_time_ns(link::to_ns(frame.capture_time));
+  *m->mutable_camera_pose() = link::to_msg(*pose);
+  *m->mutable_intrinsics() = link::to_msg(config_.camera);
+  m->set_encoding(link::msg::CameraFrame::RAW_RGB8);
+  m->set_data(frame.image.pixels.data(), frame.image.pixels.size());
+  link_.send(std::move(e));
+  ++counters_.frames_sent;
+}
+
+void RemoteSite::stop() { (void)arm_.deactivate(); }
+
+}  // namespace pd::site

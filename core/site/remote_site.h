@@ -1,0 +1,69 @@
+#pragma once
+// The remote site (the robot computer): takes the operator's desired camera poses from the
+// link, limits their speed, solves the arm's kinematics and drives the arm; stamps every
+// camera frame with the pose it was taken from and sends it to the operator.
+#include <deque>
+#include <optional>
+
+#include "core/geometry/arm_kinematics.h"
+#include "core/geometry/camera_model.h"
+#include "core/link/transport.h"
+#include "core/teleop/pose_limiter.h"
+#include "drivers/camera/camera.h"
+#include "drivers/clock.h"
+#include "drivers/wam/arm.h"
+
+namespace pd::site {
+
+struct RemoteConfig {
+  geo::CameraIntrinsics camera;
+  teleop::PoseLimits limits;
+  Duration arm_state_period = std::chrono::milliseconds(100);
+  Duration command_timeout = std::chrono::milliseconds(500);  // no command for this long: hold
+};
+
+struct RemoteCounters {
+  uint64_t commands = 0;
+  uint64_t stale_commands = 0;   // older sequence than one already applied
+  uint64_t ik_failures = 0;
+  uint64_t frames_sent = 0;
+  uint64_t camera_errors = 0;
+  uint64_t arm_errors = 0;
+  uint64_t link_errors = 0;
+};
+
+class RemoteSite {
+ public:
+  RemoteSite(Clock& clock, drivers::Arm& arm, drivers::Camera& camera, const geo::ArmKinematics& kinematics,
+             link::Transport& link, RemoteConfig config);
+  std::expected<void, std::string> start();
+  // The arm's control cycle (call at the arm's rate).
+  void control_tick(double dt);
+  // Forward any new camera frame (call often; it returns at once when there is none).
+  void camera_tick();
+  void stop();
+  const RemoteCounters& counters() const { return counters_; }
+  const std::string& last_error() const { return last_error_; }
+  // The camera pose from the measured joint angles at time t (interpolated).
+  std::optional<geo::Pose> camera_pose_at(TimePoint t) const;
+
+ private:
+  void take_commands();
+  Clock& clock_;
+  drivers::Arm& arm_;
+  drivers::Camera& camera_;
+  const geo::ArmKinematics& kin_;
+  link::Transport& link_;
+  RemoteConfig config_;
+  teleop::PoseLimiter limiter_;
+  geo::Pose target_;
+  uint64_t last_sequence_ = 0;
+  TimePoint last_command_time_{};
+  std::vector<double> q_cmd_prev_, qd_cmd_prev_;
+  std::deque<std::pair<TimePoint, std::vector<double>>> history_;
+  TimePoint next_arm_state_{};
+  RemoteCounters counters_;
+  std::string last_error_;
+};
+
+}  // namespace pd::site

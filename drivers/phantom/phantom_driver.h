@@ -1,0 +1,33 @@
+#pragma once
+// The Phantom through its HID bridge: report decode, encoder counts to joint angles with
+// calibrated offsets, inkwell homing, sequence-gap counting, force output.
+#include "drivers/hid/hid_device.h"
+#include "drivers/phantom/master_device.h"
+
+namespace pd::drivers {
+
+struct PhantomCalibration {
+  // Joint angles of the stylus resting in the inkwell; homing maps the counts seen there to these.
+  std::array<double, 6> inkwell_angles{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  // Counts at zero angle, until homing measures them.
+  std::array<int32_t, 6> zero_counts{};
+};
+
+class PhantomDriver final : public MasterDevice {
+ public:
+  PhantomDriver(HidDevice& device, Clock& clock, PhantomCalibration calibration = {})
+      : device_(device), clock_(clock), calibration_(calibration) {}
+  std::expected<std::optional<MasterState>, std::string> read(std::chrono::milliseconds timeout) override;
+  std::expected<void, std::string> set_force(const std::array<double, 3>& newtons, bool enable) override;
+  MasterCounters counters() const override { return counters_; }
+
+ private:
+  HidDevice& device_;
+  Clock& clock_;
+  PhantomCalibration calibration_;
+  MasterCounters counters_;
+  std::optional<uint16_t> last_sequence_;
+  bool homed_ = false;
+};
+
+}  // namespace pd::drivers

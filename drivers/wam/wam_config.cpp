@@ -1,0 +1,41 @@
+#include "drivers/wam/wam_config.h"
+
+#include <numbers>
+
+namespace pd::drivers {
+
+WamConfig WamConfig::wam4() {
+  WamConfig c;
+  c.name = "wam4";
+  c.puck_ids = {1, 2, 3, 4};
+  c.j2mp.resize(4, 4);
+  // Barrett WAM 4-DOF transmission (joint 2 and 3 share a differential).
+  c.j2mp << -42.0, 0, 0, 0,  //
+      0, 28.25, -16.8155, 0,  //
+      0, -28.25, -16.8155, 0,  //
+      0, 0, 0, -18.0;
+  c.joint_min = {-2.6, -2.0, -2.8, -0.9};
+  c.joint_max = {2.6, 2.0, 2.8, 3.1};
+  c.joint_speed_max = {1.5, 1.5, 2.0, 2.0};
+  c.inertia = {0.9, 1.2, 0.25, 0.1};
+  c.damping = {0.5, 0.5, 0.3, 0.2};
+  return c;
+}
+
+WamConfig WamConfig::carrier6() {
+  WamConfig c;
+  c.name = "carrier6";
+  c.puck_ids = {1, 2, 3, 4, 5, 6};
+  const double screw = 2.0 * std::numbers::pi / 0.020;  // motor rad per metre: 20 mm lead screw
+  const double gear = 20.0;                              // wrist gearboxes
+  c.j2mp = Eigen::MatrixXd::Zero(6, 6);
+  c.j2mp.diagonal() << screw, screw, screw, gear, gear, gear;
+  c.joint_min = {-0.8, -0.8, 0.2, -3.1, -1.2, -1.2};
+  c.joint_max = {0.8, 0.8, 1.4, 3.1, 1.2, 1.2};
+  c.joint_speed_max = {0.5, 0.5, 0.5, 1.5, 1.5, 1.5};
+  c.inertia = {6.0, 6.0, 6.0, 0.05, 0.05, 0.05};
+  c.damping = {4.0, 4.0, 4.0, 0.02, 0.02, 0.02};
+  return c;
+}
+
+}  // namespace pd::drivers

@@ -1,0 +1,8 @@
+# Wire formats only: pure functions, no I/O, std only.
+add_library(pd_firmware_iface STATIC
+  puck_protocol.cpp
+  puck_properties.cpp
+  phantom_hid_report.cpp
+  candump.cpp)
+target_include_directories(pd_firmware_iface PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pd_firmware_iface PUBLIC fmt::fmt)

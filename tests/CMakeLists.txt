@@ -1,0 +1,40 @@
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+include(GoogleTest)
+
+function(pd_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main ${PD_TEST_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+set(PD_TEST_LIBS pd_firmware_iface)
+pd_test(firmware_iface_test unit/puck_protocol_test.cpp unit/phantom_hid_report_test.cpp unit/candump_test.cpp)
+
+set(PD_TEST_LIBS pd_geometry pd_teleop pd_link)
+pd_test(core_test unit/geometry_test.cpp unit/teleop_test.cpp unit/link_test.cpp)
+
+set(PD_TEST_LIBS pd_predict)
+pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp)
+
+set(PD_TEST_LIBS pd_mocks pd_drivers)
+pd_test(drivers_mocks_test unit/wam_driver_test.cpp unit/phantom_driver_test.cpp unit/camera_driver_test.cpp)
+
+set(PD_TEST_LIBS pd_mocks pd_predict)
+pd_test(render_test integration/scene_render_test.cpp)
+
+set(PD_TEST_LIBS pd_sim)
+pd_test(pd_sim_test integration/pd_sim_test.cpp)
+
+# The program's own contract: usage errors exit 2 with one line naming the flag.
+add_test(NAME pd_sim_cli_unknown_flag COMMAND $<TARGET_FILE:pd-sim> --bogus)
+set_tests_properties(pd_sim_cli_unknown_flag PROPERTIES WILL_FAIL FALSE
+  PASS_REGULAR_EXPRESSION "pd-sim: --bogus: unknown flag")
+add_test(NAME pd_sim_cli_bad_value COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
+  -DARGS=--duration\;abc -DEXPECT_RC=2 -DEXPECT_TEXT=--duration -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_sim_cli_unknown_flag_rc COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
+  -DARGS=--bogus -DEXPECT_RC=2 -DEXPECT_TEXT=--bogus -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_sim_cli_bad_size COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
+  -DARGS=--size\;640by480 -DEXPECT_RC=2 -DEXPECT_TEXT=--size -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+
+add_subdirectory(bench)

@@ -1,1 +1,85 @@
+// The whole rig on mock hardware, end to end: the acceptance figures.
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+
+#include "console/sim/metrics_writer.h"
+#include "console/sim/rig_sim.h"
+
+namespace pd::sim {
+namespace {
+
+double mean(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / double(v.size()); }
+
+std::string temp_dir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("pd_sim_test_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(p);
+  return p.string();
+}
+
+TEST(PdSim, PlaneWarpBeatsDelayedVideoByTwoDecibelsWhileMoving) {
+  SimOptions o;
+  o.duration_s = 10.0;
+  o.delay_s = 0.3;
+  o.preview_every = 0;
+  o.out_dir = temp_dir("standard");
+  auto r = run_simulation(o);
+  ASSERT_TRUE(r) << r.error();
+  EXPECT_GT(r->frames, 250);
+  EXPECT_GT(r->moving_frames, 100);
+  const double delayed = mean(r->modes.at("delayed").psnr_moving);
+  const double plane = mean(r->modes.at("plane").psnr_moving);
+  EXPECT_GE(plane, delayed + 2.0) << "plane " << plane << " dB, delayed " << delayed << " dB";
+  EXPECT_GT(mean(r->modes.at("plane").ssim_moving), mean(r->modes.at("delayed").ssim_moving));
+  EXPECT_EQ(r->mode_frames.at("plane"), r->frames);
+  // The rig ran clean: every cycle got its replies, every report arrived, nothing was lost.
+  EXPECT_EQ(r->counters.at("arm.missing_replies"), 0);
+  EXPECT_EQ(r->counters.at("arm.bad_frames"), 0);
+  EXPECT_EQ(r->counters.at("master.bad_reports"), 0);
+  EXPECT_EQ(r->counters.at("master.sequence_gaps"), 0);
+  EXPECT_EQ(r->counters.at("master.unreachable_samples"), 0);
+  EXPECT_EQ(r->counters.at("remote.ik_failures"), 0);
+  EXPECT_GT(r->counters.at("remote.commands"), 900);
+  std::filesystem::remove_all(o.out_dir);
+}
+
+TEST(PdSim, SameSeedSameFiguresAndTheMetricsContract) {
+  SimOptions o;
+  o.duration_s = 2.5;
+  o.jitter_s = 0.02;
+  o.loss = 0.05;
+  o.preview_every = 20;
+  o.out_dir = temp_dir("repeat");
+  auto a = run_simulation(o);
+  auto b = run_simulation(o);
+  ASSERT_TRUE(a && b);
+  const auto ja = metrics_json(o, *a), jb = metrics_json(o, *b);
+  EXPECT_EQ(ja["modes"], jb["modes"]);
+  EXPECT_EQ(ja["frames"], jb["frames"]);
+  for (const char* key : {"duration_s", "delay_s", "frames", "modes", "timing"}) EXPECT_TRUE(ja.contains(key)) << key;
+  for (const char* mode : {"delayed", "plane"})
+    for (const char* k : {"psnr_db", "ssim", "psnr_db_moving", "ssim_moving"}) EXPECT_TRUE(ja["modes"][mode].contains(k));
+  EXPECT_TRUE(ja["timing"].contains("predict_ms_p50"));
+  EXPECT_TRUE(ja["timing"].contains("predict_ms_p99"));
+  EXPECT_FALSE(a->saved_frames.empty());
+  for (const auto& f : a->saved_frames) EXPECT_GT(std::filesystem::file_size(f), 10000u) << f;
+  const std::string path = o.out_dir + "/metrics.json";
+  ASSERT_TRUE(write_metrics(path, ja));
+  std::ifstream in(path);
+  EXPECT_EQ(nlohmann::json::parse(in)["modes"], ja["modes"]);
+  std::filesystem::remove_all(o.out_dir);
+}
+
+TEST(PdSim, AnUnwritableOutputFolderIsAClearError) {
+  SimOptions o;
+  o.duration_s = 0.2;
+  o.out_dir = "/proc/pd-sim-cannot-write-here";
+  auto r = run_simulation(o);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("/proc/pd-sim-cannot-write-here"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pd::sim

@@ -1,1 +1,90 @@
 #include <gtest/gtest.h>
+
+#include "core/link/codec.h"
+#include "core/link/sim_link.h"
+
+namespace pd::link {
+namespace {
+
+msg::Envelope command(uint64_t seq, double x) {
+  msg::Envelope e;
+  e.mutable_command()->set_sequence(seq);
+  *e.mutable_command()->mutable_desired_camera() = to_msg(geo::make_pose(geo::Mat3::Identity(), {x, 0, 0}));
+  return e;
+}
+
+TEST(Codec, RoundTripsAndRefusesOtherSchemasAndGarbage) {
+  msg::Envelope e = command(7, 0.25);
+  e.set_schema_version(kSchemaVersion);
+  auto d = decode(encode(e));
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->command().sequence(), 7u);
+  e.set_schema_version(kSchemaVersion + 1);
+  auto other = decode(encode(e));
+  ASSERT_FALSE(other);
+  EXPECT_NE(other.error().find("schema version 2"), std::string::npos);
+  EXPECT_FALSE(decode(std::string("\xff\xff\xff\xff\x0f garbage", 13)));
+}
+
+TEST(Codec, PoseAndIntrinsicsConversionsAreLossless) {
+  const geo::Pose p = geo::look_at({0.1, 0.2, 0.8}, {0, 0, 0}, {0, -1, 0});
+  EXPECT_TRUE(from_msg(to_msg(p)).isApprox(p, 1e-12));
+  const auto c = geo::CameraIntrinsics::elbow_camera(640, 480);
+  const auto back = from_msg(to_msg(c));
+  EXPECT_EQ(back.width, 640);
+  EXPECT_DOUBLE_EQ(back.k1, c.k1);
+  EXPECT_DOUBLE_EQ(back.cx, c.cx);
+  const TimePoint t = TimePoint{} + std::chrono::nanoseconds(123456789012);
+  EXPECT_EQ(from_ns(to_ns(t)), t);
+}
+
+TEST(SimChannel, DeliversAfterTheLatencyInOrderAndStamped) {
+  SimClock clock;
+  SimChannel ch(clock, {std::chrono::milliseconds(150), std::chrono::milliseconds(0), 0.0}, 1);
+  const TimePoint sent = clock.now();
+  ch.send(command(1, 0.1));
+  clock.advance_to(sent + std::chrono::milliseconds(10));
+  ch.send(command(2, 0.2));
+  clock.advance_to(sent + std::chrono::milliseconds(149));
+  EXPECT_TRUE(ch.receive().empty());
+  clock.advance_to(sent + std::chrono::milliseconds(150));
+  auto first = ch.receive();
+  ASSERT_EQ(first.size(), 1u);
+  EXPECT_EQ(first[0].command().sequence(), 1u);
+  EXPECT_EQ(from_ns(first[0].send_time_ns()), sent);
+  clock.advance_to(sent + std::chrono::milliseconds(200));
+  auto second = ch.receive();
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_EQ(second[0].command().sequence(), 2u);
+}
+
+TEST(SimChannel, JitterNeverReordersAndLossIsCounted) {
+  SimClock clock;
+  SimChannel ch(clock, {std::chrono::milliseconds(100), std::chrono::milliseconds(50), 0.3}, 42);
+  const TimePoint start = clock.now();
+  for (int i = 1; i <= 1000; ++i) {
+    clock.advance_to(start + std::chrono::milliseconds(i));
+    ch.send(command(i, 0));
+  }
+  clock.advance_to(start + std::chrono::seconds(2));
+  const auto got = ch.receive();
+  EXPECT_EQ(got.size() + ch.counters().lost, 1000u);
+  EXPECT_GT(ch.counters().lost, 200u);
+  EXPECT_LT(ch.counters().lost, 400u);
+  for (size_t i = 1; i < got.size(); ++i) EXPECT_GT(got[i].command().sequence(), got[i - 1].command().sequence());
+}
+
+TEST(SimLink, EndsAreCrossed) {
+  SimClock clock;
+  SimLink link(clock, {0.3, 0.5, 0.0, 0.0}, 3);
+  const TimePoint t0 = clock.now();
+  link.operator_end().send(command(5, 0));
+  clock.advance_to(t0 + std::chrono::milliseconds(150));
+  EXPECT_TRUE(link.operator_end().receive().empty());
+  auto at_remote = link.remote_end().receive();
+  ASSERT_EQ(at_remote.size(), 1u);
+  EXPECT_EQ(at_remote[0].command().sequence(), 5u);
+}
+
+}  // namespace
+}  // namespace pd::link

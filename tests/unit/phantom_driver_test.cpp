@@ -1,1 +1,108 @@
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "drivers/phantom/phantom_driver.h"
+#include "firmware_iface/phantom_hid_report.h"
+#include "mocks/phantom/sim_phantom_bridge.h"
+
+namespace pd {
+namespace {
+
+TEST(PhantomDriver, HomesInTheInkwellAndReportsJointAngles) {
+  SimClock clock;
+  const TimePoint t0 = clock.now();
+  const std::array<double, 6> pose{0.1, 0.3, 0.5, -0.2, 0.4, 1.0};
+  mocks::SimPhantomBridge bridge(
+      clock,
+      [&](TimePoint t) {
+        mocks::HandSample h;
+        if (t - t0 < std::chrono::milliseconds(5)) {
+          h.in_inkwell = true;   // resting at all-zero angles
+        } else {
+          h.joints = pose;
+          h.button2 = true;
+        }
+        return h;
+      },
+      {12345, -999, 42, 7, -7, 300});
+  drivers::PhantomDriver driver(bridge, clock);
+  std::optional<drivers::MasterState> last;
+  for (int k = 0; k < 20; ++k) {
+    clock.advance_to(t0 + k * std::chrono::milliseconds(1));
+    auto s = driver.read(std::chrono::milliseconds(0));
+    ASSERT_TRUE(s) << s.error();
+    if (*s) last = **s;
+  }
+  ASSERT_TRUE(last);
+  EXPECT_TRUE(last->homed);
+  EXPECT_TRUE(last->button2);
+  EXPECT_FALSE(last->in_inkwell);
+  for (int j = 0; j < 6; ++j) {
+    const double res = 1.0 / (j < 3 ? fw::phantom::kActuatedCountsPerRad : fw::phantom::kGimbalCountsPerRad);
+    EXPECT_NEAR(last->joints[j], pose[j], res) << "joint " << j;
+  }
+  EXPECT_EQ(driver.counters().reports, 20u);
+  EXPECT_EQ(driver.counters().sequence_gaps, 0u);
+}
+
+TEST(PhantomDriver, CountsReportsLostBetweenReads) {
+  SimClock clock;
+  const TimePoint t0 = clock.now();
+  mocks::SimPhantomBridge bridge(clock, [](TimePoint) { return mocks::HandSample{}; });
+  drivers::PhantomDriver driver(bridge, clock);
+  ASSERT_TRUE(driver.read(std::chrono::milliseconds(0)));
+  clock.advance_to(t0 + std::chrono::milliseconds(10));   // nine reports overwritten
+  ASSERT_TRUE(driver.read(std::chrono::milliseconds(0)));
+  EXPECT_EQ(driver.counters().sequence_gaps, 9u);
+}
+
+// A device that hands out whatever bytes a test gives it.
+class ScriptedHid final : public drivers::HidDevice {
+ public:
+  std::vector<std::vector<uint8_t>> reports;
+  std::vector<std::vector<uint8_t>> written;
+  std::expected<std::optional<std::vector<uint8_t>>, std::string> read(std::chrono::milliseconds) override {
+    if (reports.empty()) return std::optional<std::vector<uint8_t>>{};
+    auto r = reports.front();
+    reports.erase(reports.begin());
+    return std::optional<std::vector<uint8_t>>{r};
+  }
+  std::expected<void, std::string> write(std::span<const uint8_t> r) override {
+    written.emplace_back(r.begin(), r.end());
+    return {};
+  }
+  std::string name() const override { return "scripted"; }
+};
+
+TEST(PhantomDriver, TruncatedAndGarbageReportsAreCountedAndDropped) {
+  SimClock clock;
+  ScriptedHid hid;
+  const auto good = fw::phantom::encode_input({});
+  hid.reports.push_back(std::vector<uint8_t>(good.begin(), good.begin() + 10));
+  hid.reports.push_back({0x99, 1, 2, 3});
+  hid.reports.push_back(std::vector<uint8_t>(good.begin(), good.end()));
+  drivers::PhantomDriver driver(hid, clock);
+  auto a = driver.read(std::chrono::milliseconds(0));
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().find("10 bytes, expected 29"), std::string::npos);
+  EXPECT_FALSE(driver.read(std::chrono::milliseconds(0)));
+  auto c = driver.read(std::chrono::milliseconds(0));
+  ASSERT_TRUE(c);
+  EXPECT_TRUE(c->has_value());
+  EXPECT_EQ(driver.counters().bad_reports, 2u);
+  EXPECT_EQ(driver.counters().reports, 1u);
+}
+
+TEST(PhantomDriver, ForceOutputIsClampedToTheDeviceLimit) {
+  SimClock clock;
+  mocks::SimPhantomBridge bridge(clock, [](TimePoint) { return mocks::HandSample{}; });
+  drivers::PhantomDriver driver(bridge, clock);
+  ASSERT_TRUE(driver.set_force({10.0, -1.5, NAN}, true));
+  ASSERT_TRUE(bridge.last_output());
+  EXPECT_EQ(bridge.last_output()->force_milli, (std::array<int16_t, 3>{3300, -1500, 0}));
+  EXPECT_TRUE(bridge.last_output()->motors_enabled);
+}
+
+}  // namespace
+}  // namespace pd

@@ -27,6 +27,9 @@ add_library(pd_predict STATIC
   predict/image_quality.cpp
   predict/predictor.cpp)
 target_link_libraries(pd_predict PUBLIC pd_geometry pd_drivers pd_opencv)
+# The warp's per-pixel loops only vectorize with the full cost model (-O2's "very cheap"
+# model refuses loops of unknown length).
+set_source_files_properties(predict/plane_warp.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 
 add_library(pd_site STATIC
   site/remote_site.cpp

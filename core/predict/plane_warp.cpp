@@ -1,5 +1,9 @@
 #include "core/predict/plane_warp.h"
 
+#include <fmt/format.h>
+#include <algorithm>
+#include <cmath>
+
 #include <opencv2/imgproc.hpp>
 
 namespace pd::predict {
@@ -20,48 +24,109 @@ PlaneWarp::PlaneWarp(const geo::CameraIntrinsics& dst, int grid_step) : dst_(dst
   for (int gy = 0; gy < grid_h_; ++gy)
     for (int gx = 0; gx < grid_w_; ++gx)
       grid_normalized_.push_back(geo::pixel_to_normalized(dst, {double(gx * step_), double(gy * step_)}));
-  grid_map_.create(grid_h_, grid_w_, CV_32FC2);
-  map_.create(dst.height, dst.width, CV_32FC2);
+  grid_x_.resize(grid_normalized_.size());
+  grid_y_.resize(grid_normalized_.size());
 }
 
-void PlaneWarp::warp(const cv::Mat& src, const geo::CameraIntrinsics& c, const Eigen::Matrix3d& H, cv::Mat& out) {
-  constexpr float kOutside = -1.0e5f;
-  for (int gy = 0; gy < grid_h_; ++gy) {
-    auto* row = grid_map_.ptr<cv::Vec2f>(gy);
+std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::CameraIntrinsics& c,
+                                                 const Eigen::Matrix3d& H, cv::Mat& out) {
+  if (src.type() != CV_8UC3 && src.type() != CV_8UC1)
+    return std::unexpected(fmt::format("plane warp: image type {} is not 8-bit RGB or grey", src.type()));
+  if (src.cols != c.width || src.rows != c.height)
+    return std::unexpected(fmt::format("plane warp: image is {}x{}, its camera {}x{}", src.cols, src.rows, c.width,
+                                       c.height));
+  if (!H.allFinite()) return std::unexpected(std::string("plane warp: homography is not finite"));
+  // Exact map at the grid nodes: undistorted ray -> homography -> source lens -> pixel.
+  constexpr double kOutside = -1.0e5;
+  const double h00 = H(0, 0), h01 = H(0, 1), h02 = H(0, 2), h10 = H(1, 0), h11 = H(1, 1), h12 = H(1, 2),
+               h20 = H(2, 0), h21 = H(2, 1), h22 = H(2, 2);
+  for (size_t i = 0; i < grid_normalized_.size(); ++i) {
+    const double u = grid_normalized_[i].x(), v = grid_normalized_[i].y();
+    const double w = h20 * u + h21 * v + h22;
+    double px = kOutside, py = kOutside;
+    if (w > 1e-9) {   // else the ray misses the plane in front of the source
+      const double x = (h00 * u + h01 * v + h02) / w, y = (h10 * u + h11 * v + h12) / w;
+      const double r2 = x * x + y * y;
+      const double radial = 1.0 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3));
+      px = c.fx * (x * radial + 2.0 * c.p1 * x * y + c.p2 * (r2 + 2.0 * x * x)) + c.cx;
+      py = c.fy * (y * radial + c.p1 * (r2 + 2.0 * y * y) + 2.0 * c.p2 * x * y) + c.cy;
+    }
+    grid_x_[i] = px;
+    grid_y_[i] = py;
+  }
+  // Bands of rows, each mapped and resampled while its map is in cache; bands run on
+  // OpenCV's thread pool (or one after the other where threading is off).
+  if (out.data == src.data) out = cv::Mat();   // never warp in place: bands read the source
+  out.create(dst_.height, dst_.width, src.type());
+  const int bands = (dst_.height + kBandRows - 1) / kBandRows;
+  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& r) {
+    BandBuffers buffers(dst_.width, grid_w_);
+    for (int b = r.start; b < r.end; ++b)
+      warp_band(src, b * kBandRows, std::min(dst_.height, (b + 1) * kBandRows), buffers, out);
+  });
+  return {};
+}
+
+PlaneWarp::BandBuffers::BandBuffers(int width, int grid_w)
+    : col_x(grid_w), col_y(grid_w), row_x(width), row_y(width), xy(kBandRows, width, CV_16SC2),
+      frac(kBandRows, width, CV_16UC1) {}
+
+void PlaneWarp::warp_band(const cv::Mat& src, int y_begin, int y_end, BandBuffers& b, cv::Mat& out) const {
+  // The grid, interpolated to every pixel straight into OpenCV's fixed-point map format
+  // (integer pixel, and a 1/32-pixel fraction index), so remap takes its fast path. Within a
+  // cell the map is bilinear, hence linear along a row. Rows are computed in float, in
+  // 1/32-pixel units (exact enough: < 1e-3 units at these magnitudes), in loops the compiler
+  // vectorizes with plain SSE2.
+  constexpr int kTab = cv::INTER_TAB_SIZE, kBits = cv::INTER_BITS;
+  // Clamped to just outside the image (remap gives border there), and kept positive by an
+  // offset so that truncation is rounding.
+  const double lo = -2.0, hi_x = src.cols + 1.0, hi_y = src.rows + 1.0;
+  constexpr float kOffset = 4096.0f;
+  constexpr int kIntOffset = static_cast<int>(kOffset);
+  const int step = step_;
+  const float inv_step = 1.0f / static_cast<float>(step);
+  for (int y = y_begin; y < y_end; ++y) {
+    const int gy = std::min(y / step, std::max(grid_h_ - 2, 0));
+    const double fy = std::min(1.0, double(y - gy * step) / step);
+    const size_t r0 = static_cast<size_t>(gy) * grid_w_;
+    const size_t r1 = static_cast<size_t>(std::min(gy + 1, grid_h_ - 1)) * grid_w_;
     for (int gx = 0; gx < grid_w_; ++gx) {
-      const Eigen::Vector2d& xu = grid_normalized_[static_cast<size_t>(gy) * grid_w_ + gx];
-      const Eigen::Vector3d p = H * Eigen::Vector3d(xu.x(), xu.y(), 1.0);
-      if (p.z() <= 1e-9) {
-        row[gx] = {kOutside, kOutside};   // the ray misses the plane in front of the source
-        continue;
+      const double vx = grid_x_[r0 + gx] + (grid_x_[r1 + gx] - grid_x_[r0 + gx]) * fy;
+      const double vy = grid_y_[r0 + gx] + (grid_y_[r1 + gx] - grid_y_[r0 + gx]) * fy;
+      b.col_x[gx] = static_cast<float>(std::clamp(vx, lo, hi_x) * kTab) + kOffset + 0.5f;
+      b.col_y[gx] = static_cast<float>(std::clamp(vy, lo, hi_y) * kTab) + kOffset + 0.5f;
+    }
+    for (int x0 = 0, gx = 0; x0 < dst_.width; x0 += step, ++gx) {
+      const int g1 = std::min(gx + 1, grid_w_ - 1);
+      const float bx = b.col_x[gx], by = b.col_y[gx];
+      const float dx = (b.col_x[g1] - bx) * inv_step, dy = (b.col_y[g1] - by) * inv_step;
+      const int n = std::min(step, dst_.width - x0);
+      float* rx = &b.row_x[x0];
+      float* ry = &b.row_y[x0];
+      for (int k = 0; k < n; ++k) {
+        rx[k] = bx + dx * static_cast<float>(k);
+        ry[k] = by + dy * static_cast<float>(k);
       }
-      const Eigen::Vector2d d = geo::distort(c, {p.x() / p.z(), p.y() / p.z()});
-      row[gx] = {static_cast<float>(c.fx * d.x() + c.cx), static_cast<float>(c.fy * d.y() + c.cy)};
     }
-  }
-  // Bilinear interpolation of the grid to every pixel.
-  const float inv = 1.0f / static_cast<float>(step_);
-  for (int y = 0; y < dst_.height; ++y) {
-    const int gy = std::min(y / step_, grid_h_ - 2 < 0 ? 0 : grid_h_ - 2);
-    const float fy = std::min(1.0f, (y - gy * step_) * inv);
-    const auto* r0 = grid_map_.ptr<cv::Vec2f>(gy);
-    const auto* r1 = grid_map_.ptr<cv::Vec2f>(std::min(gy + 1, grid_h_ - 1));
-    auto* m = map_.ptr<cv::Vec2f>(y);
+    auto* xy = b.xy.ptr<int16_t>(y - y_begin);
+    auto* frac = b.frac.ptr<uint16_t>(y - y_begin);
     for (int x = 0; x < dst_.width; ++x) {
-      const int gx = std::min(x / step_, grid_w_ - 2 < 0 ? 0 : grid_w_ - 2);
-      const float fx = std::min(1.0f, (x - gx * step_) * inv);
-      const int gx1 = std::min(gx + 1, grid_w_ - 1);
-      const cv::Vec2f top = r0[gx] * (1.0f - fx) + r0[gx1] * fx;
-      const cv::Vec2f bottom = r1[gx] * (1.0f - fx) + r1[gx1] * fx;
-      m[x] = top * (1.0f - fy) + bottom * fy;
+      const int32_t X = static_cast<int32_t>(b.row_x[x]) - kIntOffset;
+      const int32_t Y = static_cast<int32_t>(b.row_y[x]) - kIntOffset;
+      xy[2 * x] = static_cast<int16_t>(X >> kBits);
+      xy[2 * x + 1] = static_cast<int16_t>(Y >> kBits);
+      frac[x] = static_cast<uint16_t>((Y & (kTab - 1)) * kTab + (X & (kTab - 1)));
     }
   }
-  cv::remap(src, out, map_, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::Mat band = out.rowRange(y_begin, y_end);
+  cv::remap(src, band, b.xy.rowRange(0, y_end - y_begin), b.frac.rowRange(0, y_end - y_begin), cv::INTER_LINEAR,
+            cv::BORDER_CONSTANT, cv::Scalar::all(0));
 }
 
-void PlaneWarp::warp(const cv::Mat& src, const geo::CameraIntrinsics& c, const geo::Pose& T_world_src,
-                     const geo::Pose& T_world_dst, const Plane& plane, cv::Mat& out) {
-  warp(src, c, plane_homography(T_world_src, T_world_dst, plane), out);
+std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::CameraIntrinsics& c,
+                                                 const geo::Pose& T_world_src, const geo::Pose& T_world_dst,
+                                                 const Plane& plane, cv::Mat& out) {
+  return warp(src, c, plane_homography(T_world_src, T_world_dst, plane), out);
 }
 
 }  // namespace pd::predict

@@ -3,6 +3,9 @@
 // T_world_src, transferred through a scene plane into the view from the desired pose.
 // Lens distortion is honoured on both sides: output pixels are undistorted, sent through
 // the plane homography, and distorted into the source image.
+#include <expected>
+#include <string>
+
 #include <opencv2/core.hpp>
 
 #include "core/geometry/camera_model.h"
@@ -23,10 +26,12 @@ class PlaneWarp {
 
   // Warps `src` (CV_8UC3 or CV_8UC1, taken with `src_camera`) through normalized-coordinate
   // homography H (dst -> src) into `out`. Pixels that see no part of the source are black.
-  void warp(const cv::Mat& src, const geo::CameraIntrinsics& src_camera, const Eigen::Matrix3d& H, cv::Mat& out);
+  // Fails, touching nothing, when the image does not match its camera or has another type.
+  std::expected<void, std::string> warp(const cv::Mat& src, const geo::CameraIntrinsics& src_camera,
+                                        const Eigen::Matrix3d& H, cv::Mat& out);
 
   // Convenience: the whole prediction from poses and a plane.
-  void warp(const cv::Mat& src, const geo::CameraIntrinsics& src_camera, const geo::Pose& T_world_src,
+  std::expected<void, std::string> warp(const cv::Mat& src, const geo::CameraIntrinsics& src_camera, const geo::Pose& T_world_src,
             const geo::Pose& T_world_dst, const Plane& plane, cv::Mat& out);
 
   const geo::CameraIntrinsics& destination() const { return dst_; }
@@ -36,8 +41,14 @@ class PlaneWarp {
   int step_;
   int grid_w_, grid_h_;
   std::vector<Eigen::Vector2d> grid_normalized_;   // undistorted rays of the grid nodes
-  cv::Mat grid_map_;                               // CV_32FC2, grid_h x grid_w
-  cv::Mat map_;                                    // CV_32FC2, full size
+  std::vector<double> grid_x_, grid_y_;            // source pixel of each grid node
+  static constexpr int kBandRows = 32;
+  struct BandBuffers {
+    BandBuffers(int width, int grid_w);
+    std::vector<float> col_x, col_y, row_x, row_y;   // one row, in 1/32-pixel units
+    cv::Mat xy, frac;                                // one band, OpenCV's fixed-point map format
+  };
+  void warp_band(const cv::Mat& src, int y_begin, int y_end, BandBuffers& buffers, cv::Mat& out) const;
 };
 
 }  // namespace pd::predict

@@ -30,10 +30,15 @@ Prediction Predictor::predict(const ReceivedFrame& f, const geo::Pose& desired) 
     p.rgb = f.rgb;
     return p;
   }
+  if (auto w = warp_.warp(f.rgb, f.intrinsics, f.T_world_camera, desired, plane_, p.rgb); !w) {
+    p.mode = Mode::Delayed;
+    p.reason = w.error();
+    p.rgb = f.rgb;
+    return p;
+  }
   p.mode = Mode::Plane;
   p.reason = fitted ? fmt::format("plane fit to {} scene points", points_.size())
                     : fmt::format("fronto-parallel plane at {:.2f} m (no scene points yet)", config_.default_plane_depth);
-  warp_.warp(f.rgb, f.intrinsics, f.T_world_camera, desired, plane_, p.rgb);
   return p;
 }
 

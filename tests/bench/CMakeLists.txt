@@ -1,1 +1,2 @@
-
+add_executable(plane_warp_bench plane_warp_bench.cpp)
+target_link_libraries(plane_warp_bench PRIVATE pd_predict benchmark::benchmark)

@@ -77,7 +77,7 @@ TEST_F(SceneRenderTest, PureRotationIsPredictedExactlyByThePlaneWarp) {
   const cv::Mat img_a = render(a), img_b = render(b);
   predict::PlaneWarp warp(camera_);
   cv::Mat predicted;
-  warp.warp(img_a, camera_, a, b, predict::fronto_parallel_plane(a, 0.8), predicted);
+  ASSERT_TRUE(warp.warp(img_a, camera_, a, b, predict::fronto_parallel_plane(a, 0.8), predicted));
   cv::Mat valid;
   cv::cvtColor(predicted, valid, cv::COLOR_RGB2GRAY);
   valid = valid > 0;
@@ -99,7 +99,7 @@ TEST_F(SceneRenderTest, TranslationOverTheBenchIsPredictedBetterThanTheOldView) 
   const cv::Mat img_a = render(a), img_b = render(b);
   predict::PlaneWarp warp(camera_);
   cv::Mat predicted;
-  warp.warp(img_a, camera_, a, b, predict::fronto_parallel_plane(a, 0.68), predicted);
+  ASSERT_TRUE(warp.warp(img_a, camera_, a, b, predict::fronto_parallel_plane(a, 0.68), predicted));
   EXPECT_GT(predict::psnr_db(predicted, img_b), predict::psnr_db(img_a, img_b) + 3.0);
 }
 

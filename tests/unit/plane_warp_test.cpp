@@ -68,7 +68,7 @@ TEST(PlaneWarp, IdentityWhenTheDesiredPoseIsTheFramesOwn) {
   const cv::Mat src = test_image(640, 480);
   PlaneWarp warp(cam);
   cv::Mat out;
-  warp.warp(src, cam, kSource, kSource, fronto_parallel_plane(kSource, 0.8), out);
+  ASSERT_TRUE(warp.warp(src, cam, kSource, kSource, fronto_parallel_plane(kSource, 0.8), out));
   ASSERT_EQ(out.size(), src.size());
   EXPECT_LT(mean_abs_diff(out, src, {2, 2, 636, 476}), 0.3);
   cv::Mat d;
@@ -92,7 +92,7 @@ TEST(PlaneWarp, MatchesTheAnalyticHomographyWithoutDistortion) {
   cv::Mat expected, got;
   cv::warpPerspective(src, expected, M, src.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP);
   PlaneWarp warp(cam);
-  warp.warp(src, cam, kSource, dst, plane, got);
+  ASSERT_TRUE(warp.warp(src, cam, kSource, dst, plane, got));
   EXPECT_LT(mean_abs_diff(got, expected, {40, 40, 560, 400}), 0.5);
 }
 
@@ -114,14 +114,14 @@ TEST(PlaneWarp, HonoursLensDistortionOnBothSides) {
   cv::Mat expected, got;
   cv::remap(src, expected, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
   PlaneWarp warp(cam);
-  warp.warp(src, cam, kSource, dst, plane, got);
+  ASSERT_TRUE(warp.warp(src, cam, kSource, dst, plane, got));
   EXPECT_LT(mean_abs_diff(got, expected, {40, 40, 560, 400}), 0.3);
   // And ignoring the lens would be visibly wrong.
   geo::CameraIntrinsics pinhole = cam;
   pinhole.k1 = pinhole.k2 = pinhole.p1 = pinhole.p2 = pinhole.k3 = 0;
   PlaneWarp naive(pinhole);
   cv::Mat wrong;
-  naive.warp(src, pinhole, kSource, dst, plane, wrong);
+  ASSERT_TRUE(naive.warp(src, pinhole, kSource, dst, plane, wrong));
   EXPECT_GT(mean_abs_diff(wrong, expected, {0, 0, 640, 480}), 3.0);
 }
 
@@ -131,7 +131,7 @@ TEST(PlaneWarp, PixelsThatSeeNoSourceAreBlack) {
   const geo::Pose dst = moved(kSource, {0.3, 0, 0}, geo::Mat3::Identity());
   PlaneWarp warp(cam);
   cv::Mat out;
-  warp.warp(src, cam, kSource, dst, fronto_parallel_plane(kSource, 0.8), out);
+  ASSERT_TRUE(warp.warp(src, cam, kSource, dst, fronto_parallel_plane(kSource, 0.8), out));
   // The camera moved right: the right part of the view has no source.
   EXPECT_EQ(out.at<cv::Vec3b>(120, 310), cv::Vec3b(0, 0, 0));
   EXPECT_NE(out.at<cv::Vec3b>(120, 10), cv::Vec3b(0, 0, 0));
@@ -165,6 +165,19 @@ TEST(ScenePlane, FewOrCollinearPointsSetTheDepthOnly) {
   EXPECT_FALSE(fit_plane(std::vector<geo::Vec3>{{0, 0, 2.0}}, kSource));   // behind the camera
   EXPECT_FALSE(fit_plane(std::vector<geo::Vec3>{}, kSource));
 }
+
+TEST(PlaneWarp, RefusesImagesThatDoNotMatchTheirCamera) {
+  const auto cam = geo::CameraIntrinsics::elbow_camera(320, 240);
+  PlaneWarp warp(cam);
+  cv::Mat out;
+  const Plane plane = fronto_parallel_plane(kSource, 0.8);
+  auto wrong_size = warp.warp(cv::Mat(200, 320, CV_8UC3, cv::Scalar::all(9)), cam, kSource, kSource, plane, out);
+  ASSERT_FALSE(wrong_size);
+  EXPECT_NE(wrong_size.error().find("320x200"), std::string::npos);
+  EXPECT_FALSE(warp.warp(cv::Mat(240, 320, CV_32FC3), cam, kSource, kSource, plane, out));
+  EXPECT_TRUE(out.empty());
+}
+
 
 }  // namespace
 }  // namespace pd::predict

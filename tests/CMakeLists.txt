@@ -23,6 +23,9 @@ pd_test(drivers_mocks_test unit/wam_driver_test.cpp unit/phantom_driver_test.cpp
 set(PD_TEST_LIBS pd_mocks pd_predict)
 pd_test(render_test integration/scene_render_test.cpp)
 
+set(PD_TEST_LIBS pd_site pd_mocks)
+pd_test(remote_site_test integration/remote_site_test.cpp)
+
 set(PD_TEST_LIBS pd_sim)
 pd_test(pd_sim_test integration/pd_sim_test.cpp)
 

@@ -1,5 +1,7 @@
 #include "core/site/remote_site.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include "core/link/codec.h"
@@ -39,10 +41,19 @@ void RemoteSite::take_commands() {
       ++counters_.stale_commands;
       continue;
     }
+    const auto& m = c.desired_camera();
+    const double qn = m.qw() * m.qw() + m.qx() * m.qx() + m.qy() * m.qy() + m.qz() * m.qz();
+    const bool finite = std::isfinite(m.tx()) && std::isfinite(m.ty()) && std::isfinite(m.tz()) && std::isfinite(qn);
+    if (!finite || std::abs(qn - 1.0) > 1e-3) {
+      // Never let a broken pose reach the limiter (its state would stay broken) or the arm.
+      ++counters_.rejected_commands;
+      last_error_ = fmt::format("command {}: desired pose is not a finite rigid pose", c.sequence());
+      continue;
+    }
     last_sequence_ = c.sequence();
     ++counters_.commands;
     last_command_time_ = clock_.now();
-    if (!c.clutch()) target_ = link::from_msg(c.desired_camera());
+    if (!c.clutch()) target_ = link::from_msg(m);
   }
 }
 

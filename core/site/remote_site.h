@@ -25,6 +25,7 @@ struct RemoteConfig {
 struct RemoteCounters {
   uint64_t commands = 0;
   uint64_t stale_commands = 0;   // older sequence than one already applied
+  uint64_t rejected_commands = 0; // not a finite rigid pose
   uint64_t ik_failures = 0;
   uint64_t frames_sent = 0;
   uint64_t camera_errors = 0;

@@ -1,0 +1,113 @@
+// The remote site on the mock arm: commands from the link, speed limits, bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/geometry/arm_kinematics.h"
+#include "core/link/sim_link.h"
+#include "core/site/remote_site.h"
+#include "drivers/wam/wam_driver.h"
+#include "mocks/wam/sim_arm.h"
+
+namespace pd::site {
+namespace {
+
+class NoCamera final : public drivers::Camera {
+ public:
+  std::expected<std::optional<drivers::Frame>, std::string> next(std::chrono::milliseconds) override {
+    return std::optional<drivers::Frame>{};
+  }
+  drivers::CameraCounters counters() const override { return {}; }
+};
+
+class RemoteSiteTest : public ::testing::Test {
+ protected:
+  SimClock clock;
+  geo::GantryKinematics kin;
+  geo::Pose home = geo::look_at({0, 0, 0.85}, {0, 0, 0}, {0, -1, 0});
+  mocks::SimArm arm{mocks::SimArmSpec::carrier6(*kin.solve(home, std::vector<double>(6, 0.0)))};
+  drivers::WamDriver wam{arm.bus(), clock, drivers::WamConfig::carrier6()};
+  NoCamera camera;
+  link::SimLink net{clock, {0.0, 0.5, 0.0, 0.0}, 1};
+  std::unique_ptr<RemoteSite> remote;
+  uint64_t seq = 0;
+
+  void SetUp() override {
+    RemoteConfig cfg;
+    remote = std::make_unique<RemoteSite>(clock, wam, camera, kin, net.remote_end(), cfg);
+    auto r = remote->start();
+    ASSERT_TRUE(r) << r.error();
+  }
+  void command(const link::msg::Pose& p) {
+    link::msg::Envelope e;
+    e.mutable_command()->set_sequence(++seq);
+    *e.mutable_command()->mutable_desired_camera() = p;
+    net.operator_end().send(e);
+  }
+  // Physics at 1 kHz, control at 500 Hz; returns the camera's peak speeds (m/s, rad/s).
+  std::pair<double, double> run(double s, const std::function<void()>& every_10ms = {}) {
+    const TimePoint t0 = clock.now();
+    geo::Pose prev = kin.camera_pose(arm.q());
+    double v = 0, w = 0;
+    for (int k = 1; clock.now() < t0 + from_seconds(s); ++k) {
+      clock.advance_to(t0 + k * std::chrono::milliseconds(1));
+      arm.step(0.001);
+      if (k % 10 == 0 && every_10ms) every_10ms();
+      if (k % 2 == 0) {
+        remote->control_tick(0.002);
+        const geo::Pose now = kin.camera_pose(arm.q());
+        v = std::max(v, (now.translation() - prev.translation()).norm() / 0.002);
+        w = std::max(w, geo::rotation_angle(now.linear(), prev.linear()) / 0.002);
+        prev = now;
+      }
+    }
+    return {v, w};
+  }
+};
+
+TEST_F(RemoteSiteTest, AFastStepIsCarriedOutWithinTheCameraSpeedLimits) {
+  geo::Pose target = home;
+  target.translation() += geo::Vec3(0.25, -0.1, -0.15);
+  target.linear() = geo::rot_z(0.9) * home.linear();
+  const auto [v, w] = run(3.0, [&] { command(link::to_msg(target)); });
+  const teleop::PoseLimits lim;
+  // The arm's tracking adds a little on top of the limited set-point.
+  EXPECT_LT(v, lim.max_speed * 1.05);
+  EXPECT_LT(w, lim.max_angular_speed * 1.05);
+  EXPECT_GT(v, lim.max_speed * 0.8);
+  const geo::Pose reached = kin.camera_pose(arm.q());
+  EXPECT_LT((reached.translation() - target.translation()).norm(), 0.005);
+  EXPECT_LT(geo::rotation_angle(reached.linear(), target.linear()), 0.01);
+}
+
+TEST_F(RemoteSiteTest, BrokenPosesAreRejectedAndNothingMoves) {
+  link::msg::Pose nan_pose = link::to_msg(home);
+  nan_pose.set_tx(std::nan(""));
+  link::msg::Pose not_rotation = link::to_msg(home);
+  not_rotation.set_qw(3.0);
+  run(0.5, [&] {
+    command(nan_pose);
+    command(not_rotation);
+  });
+  EXPECT_GT(remote->counters().rejected_commands, 50u);
+  EXPECT_EQ(remote->counters().commands, 0u);
+  EXPECT_LT((kin.camera_pose(arm.q()).translation() - home.translation()).norm(), 1e-3);
+  // A good command afterwards still works: the limiter was not poisoned.
+  geo::Pose target = home;
+  target.translation().x() += 0.05;
+  run(1.5, [&] { command(link::to_msg(target)); });
+  EXPECT_LT((kin.camera_pose(arm.q()).translation() - target.translation()).norm(), 0.003);
+}
+
+TEST_F(RemoteSiteTest, ASilentOperatorLinkStopsTheArm) {
+  geo::Pose target = home;
+  target.translation().x() += 0.4;
+  run(0.3, [&] { command(link::to_msg(target)); });
+  run(2.0);   // no more commands: after the timeout the site holds where it is
+  const double x = kin.camera_pose(arm.q()).translation().x();
+  EXPECT_LT(x, home.translation().x() + 0.3);
+  EXPECT_LT(std::abs(arm.qd()[0]), 1e-3);
+}
+
+}  // namespace
+}  // namespace pd::site

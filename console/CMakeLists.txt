@@ -4,6 +4,7 @@ add_library(pd_sim STATIC
   sim/scripted_operator.cpp
   sim/rig_sim.cpp
   sim/metrics_writer.cpp
+  sim/rig_config.cpp
   common/cli.cpp)
 target_link_libraries(pd_sim PUBLIC pd_site pd_mocks pd_render nlohmann_json::nlohmann_json)
 target_include_directories(pd_sim PUBLIC ${PROJECT_SOURCE_DIR})

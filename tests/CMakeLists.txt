@@ -27,7 +27,7 @@ set(PD_TEST_LIBS pd_site pd_mocks)
 pd_test(remote_site_test integration/remote_site_test.cpp)
 
 set(PD_TEST_LIBS pd_sim)
-pd_test(pd_sim_test integration/pd_sim_test.cpp)
+pd_test(pd_sim_test integration/pd_sim_test.cpp unit/rig_config_test.cpp)
 
 # The program's own contract: usage errors exit 2 with one line naming the flag.
 add_test(NAME pd_sim_cli_unknown_flag COMMAND $<TARGET_FILE:pd-sim> --bogus)
@@ -39,5 +39,10 @@ add_test(NAME pd_sim_cli_unknown_flag_rc COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TA
   -DARGS=--bogus -DEXPECT_RC=2 -DEXPECT_TEXT=--bogus -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_sim_cli_bad_size COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
   -DARGS=--size\;640by480 -DEXPECT_RC=2 -DEXPECT_TEXT=--size -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+
+add_test(NAME pd_sim_cli_bad_config COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
+  -DARGS=--config\;/nonexistent/rig.json -DEXPECT_RC=2 -DEXPECT_TEXT=--config -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_sim_cli_help COMMAND $<TARGET_FILE:pd-sim> --help)
+set_tests_properties(pd_sim_cli_help PROPERTIES PASS_REGULAR_EXPRESSION "--save-frames")
 
 add_subdirectory(bench)

@@ -8,12 +8,13 @@
 
 #include "console/common/cli.h"
 #include "console/sim/metrics_writer.h"
+#include "console/sim/rig_config.h"
 #include "console/sim/rig_sim.h"
 
 int main(int argc, char** argv) {
   using namespace pd;
   sim::SimOptions o;
-  bool help = false;
+  bool help = false, print_config = false;
   auto number = [](double& target, double lo, double hi) {
     return [&target, lo, hi](const std::string& v) -> std::expected<void, std::string> {
       auto d = cli::parse_double(v, lo, hi);
@@ -48,6 +49,18 @@ int main(int argc, char** argv) {
          o.seed = static_cast<uint64_t>(*s);
          return {};
        }},
+      {"config", true, "rig configuration, JSON (see --print-config)",
+       [&](const std::string& v) -> std::expected<void, std::string> {
+         auto c = sim::load_rig_config(v);
+         if (!c) return std::unexpected(c.error());
+         o.rig = *c;
+         return {};
+       }},
+      {"print-config", false, "print the rig configuration in effect, as JSON, and exit",
+       [&](const std::string&) -> std::expected<void, std::string> {
+         print_config = true;
+         return {};
+       }},
       {"save-frames", false, "write every displayed frame: ground truth | delayed | plane",
        [&](const std::string&) -> std::expected<void, std::string> {
          o.save_frames = true;
@@ -70,6 +83,11 @@ int main(int argc, char** argv) {
                                 "Writes OUT/metrics.json and OUT/frames/*.png (every 30th frame, or all with "
                                 "--save-frames).",
                                 flags));
+    return 0;
+  }
+
+  if (print_config) {
+    fmt::print("{}\n", sim::to_json(o.rig).dump(2));
     return 0;
   }
 

@@ -63,21 +63,26 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   const geo::CameraIntrinsics camera = geo::CameraIntrinsics::elbow_camera(o.width, o.height);
   auto renderer = mocks::SceneRenderer::create(scene, camera);
   if (!renderer) return std::unexpected(renderer.error());
+  (*renderer)->set_blur(o.rig.camera_blur_sigma_px);
 
   // The arm: a 6-DOF camera carrier on simulated pucks, camera on the last link.
-  const geo::Pose hand_eye = geo::make_pose(geo::rot_x(1.5 * kDeg) * geo::rot_y(-1.0 * kDeg), {0.0, 0.04, 0.03});
-  const geo::GantryKinematics kin(hand_eye, 1.0);
-  const geo::Pose home = geo::look_at({0.0, 0.0, 0.85}, {0.0, 0.0, 0.0}, {0.0, -1.0, 0.0});
+  const geo::GantryKinematics kin(o.rig.hand_eye(), o.rig.reach_m);
+  const geo::Pose home = o.rig.home();
   const auto q_home = kin.solve(home, std::vector<double>(6, 0.0));
-  if (!q_home) return std::unexpected(std::string("the home camera pose is out of the arm's reach"));
+  const auto arm_config = drivers::WamConfig::carrier6();
+  for (int j = 0; q_home && j < 6; ++j)
+    if ((*q_home)[j] < arm_config.joint_min[j] || (*q_home)[j] > arm_config.joint_max[j])
+      return std::unexpected(fmt::format("arm.home: joint {} would be at {:.3f}, outside [{}, {}] (move home_eye_m)",
+                                         j + 1, (*q_home)[j], arm_config.joint_min[j], arm_config.joint_max[j]));
+  if (!q_home) return std::unexpected(std::string("arm.home: the home camera pose is out of the arm's reach"));
   mocks::SimArm arm(mocks::SimArmSpec::carrier6(*q_home));
-  drivers::WamDriver wam(arm.bus(), clock, drivers::WamConfig::carrier6());
+  drivers::WamDriver wam(arm.bus(), clock, arm_config);
 
   mocks::SimCameraSource camera_source(clock, **renderer, [&] { return kin.camera_pose(arm.q()); },
-                                       {o.camera_fps, o.noise_sigma, o.seed});
+                                       {o.rig.camera_fps, o.rig.camera_noise_sigma, o.seed});
   drivers::CameraDriver camera_driver(camera_source, 0);
 
-  link::SimLink link(clock, {o.delay_s, 0.5, o.jitter_s, o.loss}, o.seed);
+  link::SimLink link(clock, {o.delay_s, o.rig.link_up_share, o.jitter_s, o.loss}, o.seed);
   site::RemoteConfig remote_config;
   remote_config.camera = camera;
   site::RemoteSite remote(clock, wam, camera_driver, kin, link.remote_end(), remote_config);
@@ -86,7 +91,9 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
 
   // The operator: the master's encoders start at an arbitrary zero, as after power-up.
   const TimePoint start = clock.now();
-  const teleop::TeleopConfig teleop_config;
+  teleop::TeleopConfig teleop_config;
+  teleop_config.translation_scale = o.rig.teleop_translation_scale;
+  teleop_config.rotation_scale = o.rig.teleop_rotation_scale;
   const geo::PhantomJoints inkwell{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   const geo::PhantomJoints hand_home{0.0, 0.25, 0.45, 0.0, 0.0, 0.0};
   ScriptedOperator human(StandardMotion::make(scene, home), teleop_config, home, start, inkwell, hand_home);
@@ -98,7 +105,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   drivers::PhantomDriver master(bridge, clock, calibration);
 
   site::OperatorSite op(clock, master, link.operator_end(), teleop_config, home);
-  predict::Predictor predictor({0.8 * kin.reach(), 8}, camera);
+  predict::Predictor predictor({o.rig.plane_depth_fraction_of_reach * kin.reach(), 8}, camera);
 
   namespace fs = std::filesystem;
   std::error_code ec;

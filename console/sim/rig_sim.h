@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "console/sim/rig_config.h"
+
 namespace pd::sim {
 
 struct SimOptions {
@@ -22,9 +24,8 @@ struct SimOptions {
   std::string out_dir = "pd-sim-out";
   bool save_frames = false;    // every displayed frame as a PNG side-by-side
   int preview_every = 30;      // otherwise every Nth frame (0: none)
-  double camera_fps = 30.0;
   double display_hz = 30.0;
-  double noise_sigma = 2.0;
+  RigConfig rig;
 };
 
 struct ModeScores {

@@ -1,6 +1,7 @@
 // pd-sim: the whole rig on mock hardware in one process, scored against ground truth.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -114,14 +115,19 @@ int main(int argc, char** argv) {
     return 1;
   }
   const auto& m = metrics["modes"];
+  // null (no frames to average over) prints as n/a.
+  auto fig = [](const nlohmann::json& v, const char* f) {
+    return v.is_number() && std::isfinite(v.get<double>()) ? fmt::format(fmt::runtime(f), v.get<double>())
+                                                           : std::string("n/a");
+  };
   fmt::print("pd-sim: {} frames ({} moving) on {}\n", result->frames, result->moving_frames, result->renderer);
   for (const auto& name : {"delayed", "plane"})
     if (m.contains(name))
-      fmt::print("  {:8} PSNR {:6.2f} dB (moving {:6.2f})  SSIM {:.3f} (moving {:.3f})\n", name,
-                 m[name]["psnr_db"].get<double>(), m[name]["psnr_db_moving"].get<double>(), m[name]["ssim"].get<double>(),
-                 m[name]["ssim_moving"].get<double>());
-  fmt::print("  predict p50 {:.2f} ms, p99 {:.2f} ms\n", metrics["timing"]["predict_ms_p50"].get<double>(),
-             metrics["timing"]["predict_ms_p99"].get<double>());
+      fmt::print("  {:8} PSNR {} dB (moving {})  SSIM {} (moving {})\n", name, fig(m[name]["psnr_db"], "{:6.2f}"),
+                 fig(m[name]["psnr_db_moving"], "{:6.2f}"), fig(m[name]["ssim"], "{:.3f}"),
+                 fig(m[name]["ssim_moving"], "{:.3f}"));
+  fmt::print("  predict p50 {} ms, p99 {} ms\n", fig(metrics["timing"]["predict_ms_p50"], "{:.2f}"),
+             fig(metrics["timing"]["predict_ms_p99"], "{:.2f}"));
   fmt::print("wrote {} and {} frames in {}/frames\n", path, result->saved_frames.size(), o.out_dir);
   return 0;
 }

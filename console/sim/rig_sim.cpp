@@ -53,6 +53,8 @@ void score(ModeScores& s, const cv::Mat& img, const cv::Mat& truth, bool moving)
 
 std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const Progress& progress) {
   SimResult result;
+  result.modes["delayed"];   // the contract's modes exist even when no frame was scored
+  result.modes["plane"];
   SimClock clock;
 
   // Rendering: one headless GL context for the mock camera and the ground truth.

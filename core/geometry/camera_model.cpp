@@ -1,5 +1,7 @@
 #include "core/geometry/camera_model.h"
 
+#include <cmath>
+
 namespace pd::geo {
 
 Eigen::Matrix3d CameraIntrinsics::K() const {
@@ -34,7 +36,14 @@ CameraIntrinsics CameraIntrinsics::elbow_camera(int w, int h) {
   c.p1 = 0.0006;
   c.p2 = -0.0004;
   c.k3 = 0.0;
-  return c.scaled_to(w, h);
+  if (w * 3 == h * 4) return c.scaled_to(w, h);
+  // Other aspect ratios are read out from the middle of the sensor: same pixel pitch in x and
+  // y, the image cropped (or padded) around the centre rather than stretched.
+  const double s = static_cast<double>(w) / c.width;
+  CameraIntrinsics out = c.scaled_to(w, static_cast<int>(std::lround(c.height * s)));
+  out.cy -= (out.height - h) / 2.0;
+  out.height = h;
+  return out;
 }
 
 Eigen::Vector2d distort(const CameraIntrinsics& c, const Eigen::Vector2d& xu) {

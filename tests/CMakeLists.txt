@@ -20,6 +20,12 @@ pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp)
 set(PD_TEST_LIBS pd_mocks pd_drivers)
 pd_test(drivers_mocks_test unit/wam_driver_test.cpp unit/phantom_driver_test.cpp unit/camera_driver_test.cpp)
 
+set(PD_TEST_LIBS pd_mocks pd_drivers pd_link)
+pd_test(garbage_input_test unit/garbage_input_test.cpp)
+
+set(PD_TEST_LIBS pd_linux_backends)
+pd_test(linux_backends_test unit/linux_backends_test.cpp)
+
 set(PD_TEST_LIBS pd_mocks pd_predict)
 pd_test(render_test integration/scene_render_test.cpp)
 

@@ -1,0 +1,153 @@
+// Garbage on every wire: decoders refuse it with a reason, drivers count it and go on, and
+// nothing moves because of it. Deterministic random inputs, bounded in count.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/link/codec.h"
+#include "drivers/phantom/phantom_driver.h"
+#include "drivers/wam/wam_driver.h"
+#include "firmware_iface/candump.h"
+#include "firmware_iface/phantom_hid_report.h"
+#include "firmware_iface/puck_protocol.h"
+#include "mocks/wam/sim_arm.h"
+
+namespace pd {
+namespace {
+
+fw::CanFrame random_frame(std::mt19937& rng) {
+  fw::CanFrame f;
+  f.id = rng() & 0x7FF;
+  f.len = static_cast<uint8_t>(rng() % 9);
+  for (auto& b : f.data) b = static_cast<uint8_t>(rng());
+  return f;
+}
+
+TEST(GarbageInput, PuckDecodersRefuseOrDecodeButNeverMisbehave) {
+  std::mt19937 rng(11);
+  for (int i = 0; i < 200000; ++i) {
+    const fw::CanFrame f = random_frame(rng);
+    auto s = fw::puck::decode_set(f);
+    if (!s) {
+      EXPECT_FALSE(s.error().empty());
+    }
+    auto p = fw::puck::decode_position(f);
+    if (p) {
+      EXPECT_GE(*p, fw::puck::kPositionMin);
+      EXPECT_LE(*p, fw::puck::kPositionMax);
+    }
+    auto t = fw::puck::decode_packed_torques(f);
+    if (t) {
+      for (int32_t v : t->torques) EXPECT_LE(std::abs(v), 8192);
+    }
+  }
+}
+
+TEST(GarbageInput, CandumpParserRefusesMutatedLines) {
+  std::mt19937 rng(12);
+  const std::string good = "(1700000000.000100) can0 123#DEADBEEF";
+  const std::string alphabet = "0123456789ABCDEFabcdefxR#(). -\n";
+  int refused = 0;
+  for (int i = 0; i < 50000; ++i) {
+    std::string s = good;
+    for (int k = 0, n = 1 + rng() % 4; k < n; ++k) {
+      const size_t at = rng() % (s.size() + 1);
+      switch (rng() % 3) {
+        case 0: s.insert(at, 1, alphabet[rng() % alphabet.size()]); break;
+        case 1: if (at < s.size()) s.erase(at, 1); break;
+        default: if (at < s.size()) s[at] = alphabet[rng() % alphabet.size()]; break;
+      }
+    }
+    auto l = fw::parse_candump(s);
+    if (!l) {
+      ++refused;
+    } else {
+      EXPECT_LE(l->frame.len, 8);
+    }
+  }
+  EXPECT_GT(refused, 10000);
+}
+
+// A bus that slips random frames in among the pucks' real replies.
+class NoisyBus final : public drivers::CanBus {
+ public:
+  explicit NoisyBus(mocks::SimCanBus& inner) : inner_(inner) {}
+  std::expected<void, std::string> send(const fw::CanFrame& f) override { return inner_.send(f); }
+  std::expected<std::optional<fw::CanFrame>, std::string> receive(std::chrono::microseconds t) override {
+    if (rng_() % 3 == 0) {
+      // Garbage from the pucks' ids, in every shape but a well-formed position reply.
+      fw::CanFrame f = random_frame(rng_);
+      if (f.len == 3) f.len = 5;
+      return std::optional<fw::CanFrame>{f};
+    }
+    return inner_.receive(t);
+  }
+  std::string name() const override { return "noisy"; }
+
+ private:
+  mocks::SimCanBus& inner_;
+  std::mt19937 rng_{13};
+};
+
+TEST(GarbageInput, TheWamDriverCountsStrayFramesAndKeepsControl) {
+  SimClock clock;
+  mocks::SimArm arm(mocks::SimArmSpec::carrier6({0.0, 0.0, 0.8, 0.0, 0.0, 0.0}));
+  NoisyBus bus(arm.bus());
+  drivers::WamDriver wam(bus, clock, drivers::WamConfig::carrier6());
+  ASSERT_TRUE(wam.configure());
+  ASSERT_TRUE(wam.activate());
+  const TimePoint t0 = clock.now();
+  drivers::ArmCommand hold{clock.now(), {0.0, 0.0, 0.8, 0.0, 0.0, 0.0}, {}, {}};
+  for (int k = 1; k <= 2000; ++k) {
+    clock.advance_to(t0 + k * std::chrono::milliseconds(1));
+    arm.step(0.001);
+    if (k % 2) continue;
+    ASSERT_TRUE(wam.write(hold));
+    auto s = wam.cycle();
+    ASSERT_TRUE(s) << s.error();
+  }
+  EXPECT_GT(wam.counters().bad_frames, 500u);
+  EXPECT_EQ(wam.state().lifecycle, drivers::ArmLifecycle::Active);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(arm.q()[i], hold.q[i], 2e-3);
+}
+
+class RandomHid final : public drivers::HidDevice {
+ public:
+  std::expected<std::optional<std::vector<uint8_t>>, std::string> read(std::chrono::milliseconds) override {
+    std::vector<uint8_t> r(rng_() % 40);
+    for (auto& b : r) b = static_cast<uint8_t>(rng_());
+    if (!r.empty() && rng_() % 2) r[0] = fw::phantom::kInputReportId;
+    return std::optional<std::vector<uint8_t>>{r};
+  }
+  std::expected<void, std::string> write(std::span<const uint8_t>) override { return {}; }
+  std::string name() const override { return "random"; }
+
+ private:
+  std::mt19937 rng_{14};
+};
+
+TEST(GarbageInput, ThePhantomDriverCountsBadReports) {
+  SimClock clock;
+  RandomHid hid;
+  drivers::PhantomDriver driver(hid, clock);
+  int errors = 0;
+  for (int i = 0; i < 20000; ++i)
+    if (!driver.read(std::chrono::milliseconds(0))) ++errors;
+  EXPECT_EQ(static_cast<uint64_t>(errors), driver.counters().bad_reports);
+  EXPECT_EQ(driver.counters().bad_reports + driver.counters().reports, 20000u);
+}
+
+TEST(GarbageInput, LinkBytesThatAreNotAnEnvelopeAreRefused) {
+  std::mt19937 rng(15);
+  int refused = 0;
+  for (int i = 0; i < 20000; ++i) {
+    std::string bytes(rng() % 64, '\0');
+    for (auto& c : bytes) c = static_cast<char>(rng());
+    if (!link::decode(bytes)) ++refused;
+  }
+  // Nearly all random bytes fail to parse or carry the wrong schema version.
+  EXPECT_GT(refused, 19000);
+}
+
+}  // namespace
+}  // namespace pd

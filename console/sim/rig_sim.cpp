@@ -1,5 +1,7 @@
 #include "console/sim/rig_sim.h"
 
+#include <malloc.h>
+
 #include <chrono>
 #include <filesystem>
 #include <numbers>
@@ -52,6 +54,11 @@ void score(ModeScores& s, const cv::Mat& img, const cv::Mat& truth, bool moving)
 }  // namespace
 
 std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const Progress& progress) {
+  // Every frame allocates and frees megabyte buffers (images, serialized messages). glibc
+  // serves those with mmap/munmap by default, so each one costs page faults on first touch;
+  // a third of the run went there. Keep them on the heap, where freed blocks are reused.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   SimResult result;
   result.modes["delayed"];   // the contract's modes exist even when no frame was scored
   result.modes["plane"];

@@ -41,9 +41,4 @@ std::optional<std::vector<double>> GantryKinematics::solve(const Pose& camera, s
   return q;
 }
 
-std::unique_ptr<ArmKinematics> make_arm_kinematics(const std::string& name, const Pose& T_flange_camera) {
-  if (name == "carrier6") return std::make_unique<GantryKinematics>(T_flange_camera);
-  return nullptr;
-}
-
 }  // namespace pd::geo

@@ -1,7 +1,6 @@
 #pragma once
 // Arm kinematics up to the camera: joint positions to the camera pose (through the
 // hand-eye transform) and back.
-#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -38,8 +37,5 @@ class GantryKinematics final : public ArmKinematics {
   Pose T_flange_camera_;
   double reach_;
 };
-
-// By name from config: "carrier6".
-std::unique_ptr<ArmKinematics> make_arm_kinematics(const std::string& name, const Pose& T_flange_camera);
 
 }  // namespace pd::geo

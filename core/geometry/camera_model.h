@@ -13,7 +13,6 @@ struct CameraIntrinsics {
   double k1 = 0.0, k2 = 0.0, p1 = 0.0, p2 = 0.0, k3 = 0.0;
 
   Eigen::Matrix3d K() const;
-  bool has_distortion() const { return k1 != 0 || k2 != 0 || p1 != 0 || p2 != 0 || k3 != 0; }
   // The same lens on a sensor read out at another resolution.
   CameraIntrinsics scaled_to(int w, int h) const;
   // A typical elbow camera: about 63 deg horizontal field of view, mild barrel distortion.

@@ -26,8 +26,7 @@ std::expected<std::optional<drivers::FrameBuffer>, std::string> SimCameraSource:
   sequence_ += static_cast<uint32_t>(skipped);
   next_capture_ += (skipped + 1) * period;
 
-  last_pose_ = pose_();
-  if (auto r = renderer_.render(last_pose_, frame_); !r) return std::unexpected(r.error());
+  if (auto r = renderer_.render(pose_(), frame_); !r) return std::unexpected(r.error());
   add_sensor_noise(frame_, config_.noise_sigma, config_.seed, sequence_);
   drivers::FrameBuffer b;
   b.width = frame_.cols;

@@ -21,8 +21,6 @@ class SimCameraSource final : public drivers::FrameSource {
                   SimCameraConfig config);
   std::expected<std::optional<drivers::FrameBuffer>, std::string> dequeue(std::chrono::milliseconds timeout) override;
   std::string name() const override { return "sim-camera"; }
-  // Poses the frames were really taken from, by sequence (the truth, for tests).
-  const geo::Pose& last_true_pose() const { return last_pose_; }
 
  private:
   const Clock& clock_;
@@ -31,7 +29,6 @@ class SimCameraSource final : public drivers::FrameSource {
   SimCameraConfig config_;
   TimePoint next_capture_;
   uint32_t sequence_ = 0;
-  geo::Pose last_pose_ = geo::Pose::Identity();
   cv::Mat frame_;
 };
 

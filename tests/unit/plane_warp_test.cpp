@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/predict/plane_warp.h"
+#include "core/predict/predictor.h"
 #include "core/predict/scene_plane.h"
 
 namespace pd::predict {
@@ -178,6 +179,43 @@ TEST(PlaneWarp, RefusesImagesThatDoNotMatchTheirCamera) {
   EXPECT_TRUE(out.empty());
 }
 
+
+TEST(Predictor, UsesTheDefaultPlaneUntilScenePointsArriveThenTheFittedOne) {
+  const auto cam = geo::CameraIntrinsics::elbow_camera(320, 240);
+  Predictor predictor({0.8, 8}, cam);
+  ReceivedFrame f{test_image(320, 240), cam, kSource, {}, 7};
+  const geo::Pose desired = moved(kSource, {0.02, 0, 0}, geo::Mat3::Identity());
+  const Prediction first = predictor.predict(f, desired);
+  EXPECT_EQ(first.mode, Mode::Plane);
+  EXPECT_EQ(first.source_sequence, 7u);
+  EXPECT_NE(first.reason.find("0.80 m"), std::string::npos);
+  EXPECT_NEAR(predictor.plane().distance_to(kSource.translation()), -0.8, 1e-12);
+  // Points of a table at z = 0.05: the plane follows them.
+  std::vector<geo::Vec3> table;
+  for (double x = -0.2; x <= 0.2; x += 0.1)
+    for (double y = -0.2; y <= 0.2; y += 0.1) table.emplace_back(x, y, 0.05);
+  predictor.set_scene_points(table);
+  const Prediction second = predictor.predict(f, desired);
+  EXPECT_EQ(second.mode, Mode::Plane);
+  EXPECT_NE(second.reason.find("25 scene points"), std::string::npos);
+  EXPECT_NEAR(predictor.plane().distance_to({0.3, -0.1, 0.05}), 0.0, 1e-9);
+}
+
+TEST(Predictor, FallsBackToTheDelayedFrameAndSaysWhy) {
+  const auto cam = geo::CameraIntrinsics::elbow_camera(320, 240);
+  Predictor predictor({0.8, 8}, cam);
+  // The desired camera has gone past the plane: no transfer through it makes sense.
+  ReceivedFrame f{test_image(320, 240), cam, kSource, {}, 1};
+  const geo::Pose beyond = moved(kSource, kSource.linear().col(2) * 1.0, geo::Mat3::Identity());
+  const Prediction p = predictor.predict(f, beyond);
+  EXPECT_EQ(p.mode, Mode::Delayed);
+  EXPECT_NE(p.reason.find("behind"), std::string::npos);
+  // A frame whose image does not match its intrinsics.
+  ReceivedFrame bad{test_image(160, 120), cam, kSource, {}, 2};
+  const Prediction q = predictor.predict(bad, kSource);
+  EXPECT_EQ(q.mode, Mode::Delayed);
+  EXPECT_NE(q.reason.find("160x120"), std::string::npos);
+}
 
 }  // namespace
 }  // namespace pd::predict

@@ -1,5 +1,6 @@
 #include "firmware_iface/candump.h"
 
+#include <algorithm>
 #include <charconv>
 
 #include <fmt/format.h>
@@ -42,6 +43,9 @@ std::expected<CandumpLine, std::string> parse_candump(std::string_view s) {
   const auto stamp = s.substr(1, close - 1);
   const auto dot = stamp.find('.');
   if (dot == std::string_view::npos || stamp.size() - dot - 1 != 6) return fail("timestamp must be SEC.USEC with 6 digits");
+  if (dot == 0 || dot > 12 ||
+      !std::all_of(stamp.begin(), stamp.end(), [](char ch) { return ch == '.' || (ch >= '0' && ch <= '9'); }))
+    return fail("timestamp must be SEC.USEC, digits only");
   int64_t sec = 0, usec = 0;
   {
     auto a = std::from_chars(stamp.data(), stamp.data() + dot, sec);

@@ -24,6 +24,7 @@ uint32_t encode_id(Address a) {
 std::expected<Address, std::string> decode_id(const CanFrame& f) {
   if (f.extended || f.error || f.id > 0x7FF)
     return std::unexpected(fmt::format("{}: not an 11-bit puck identifier", where(f)));
+  if (f.remote) return std::unexpected(fmt::format("{}: remote frame, pucks send none", where(f)));
   return Address{static_cast<int>((f.id & kFromMask) >> 5), static_cast<int>(f.id & 0x1F),
                  (f.id & kGroupBit) != 0};
 }

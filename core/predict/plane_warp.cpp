@@ -50,6 +50,7 @@ std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::
       const double radial = 1.0 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3));
       px = c.fx * (x * radial + 2.0 * c.p1 * x * y + c.p2 * (r2 + 2.0 * x * x)) + c.cx;
       py = c.fy * (y * radial + c.p1 * (r2 + 2.0 * y * y) + 2.0 * c.p2 * x * y) + c.cy;
+      if (!std::isfinite(px) || !std::isfinite(py)) px = py = kOutside;
     }
     grid_x_[i] = px;
     grid_y_[i] = py;

@@ -1,5 +1,6 @@
 #include "core/site/operator_site.h"
 
+#include <cmath>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -22,8 +23,9 @@ void OperatorSite::master_tick() {
     }
     if (!*s) return;
     ++counters_.master_samples;
-    // Until the master is homed its angles mean nothing: keep it clutched.
-    clutched_ = (*s)->button1 || !(*s)->homed || (*s)->in_inkwell;
+    // Until the master is homed its angles mean nothing, and a faulted encoder's counts
+    // neither: keep it clutched.
+    clutched_ = (*s)->button1 || !(*s)->homed || (*s)->in_inkwell || (*s)->device_fault;
     teleop_.update(geo::phantom_fk((*s)->joints), clutched_);
     last_master_time_ = (*s)->time;
   }
@@ -46,14 +48,19 @@ void OperatorSite::receive() {
     const auto& f = e.frame();
     const geo::CameraIntrinsics k = link::from_msg(f.intrinsics());
     const size_t expected = static_cast<size_t>(k.width) * k.height * 3;
-    if (f.encoding() != link::msg::CameraFrame::RAW_RGB8 || k.width <= 0 || k.height <= 0 ||
-        f.data().size() != expected) {
+    const bool intrinsics_ok = std::isfinite(k.fx) && std::isfinite(k.fy) && k.fx > 0 && k.fy > 0 &&
+                               std::isfinite(k.cx) && std::isfinite(k.cy) && std::abs(k.k1) < 10 &&
+                               std::abs(k.k2) < 10 && std::abs(k.k3) < 10 && std::abs(k.p1) < 1 && std::abs(k.p2) < 1;
+    if (f.encoding() != link::msg::CameraFrame::RAW_RGB8 || k.width <= 0 || k.height <= 0 || k.width > 8192 ||
+        k.height > 8192 || f.data().size() != expected || !intrinsics_ok) {
       ++counters_.frames_rejected;
-      last_error_ = fmt::format("frame {}: {} bytes for {}x{} RGB, encoding {}", f.sequence(), f.data().size(), k.width,
-                                k.height, static_cast<int>(f.encoding()));
+      last_error_ = fmt::format("frame {}: {} bytes for {}x{} RGB, encoding {}{}", f.sequence(), f.data().size(),
+                                k.width, k.height, static_cast<int>(f.encoding()),
+                                intrinsics_ok ? "" : ", implausible intrinsics");
       continue;
     }
-    if (newest_ && f.sequence() <= newest_->sequence) {
+    // Newer means captured later: a restarted camera starts its sequence again.
+    if (newest_ && link::from_ns(f.capture_time_ns()) <= newest_->capture_time) {
       ++counters_.stale_frames;
       continue;
     }

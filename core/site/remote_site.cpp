@@ -37,6 +37,8 @@ void RemoteSite::take_commands() {
   for (auto& e : link_.receive()) {
     if (!e.has_command()) continue;
     const auto& c = e.command();
+    // A long silence then a low sequence number is a restarted operator site, not a replay.
+    if (clock_.now() - last_command_time_ > config_.command_timeout) last_sequence_ = 0;
     if (c.sequence() <= last_sequence_) {
       ++counters_.stale_commands;
       continue;
@@ -89,6 +91,7 @@ void RemoteSite::control_tick(double dt) {
     last_error_ = s.error();
     return;
   }
+  if (s->stale) return;   // no new measurement: nothing to record or report
   history_.emplace_back(s->time, s->q);
   while (history_.size() > 2 && history_.front().first < now - std::chrono::seconds(1)) history_.pop_front();
 

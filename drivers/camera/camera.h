@@ -29,6 +29,7 @@ struct CameraCounters {
   uint64_t frames = 0;
   uint64_t dropped = 0;        // sequence gaps
   uint64_t bad_buffers = 0;    // wrong size or format
+  uint64_t sequence_resets = 0;  // the sequence went backwards (device restarted)
 };
 
 class Camera {

@@ -27,8 +27,8 @@ std::expected<Image, std::string> to_rgb(const FrameBuffer& b) {
   if (b.format == PixelFormat::Yuyv && b.width % 2 != 0)
     return std::unexpected(fmt::format("frame {}: YUYV needs an even width, got {}", b.sequence, b.width));
   if (b.bytes.size() < static_cast<size_t>(b.stride) * b.height)
-    return std::unexpected(fmt::format("frame {}: {} bytes, {}x{} needs {}", b.sequence, b.bytes.size(), b.stride,
-                                       b.height, static_cast<size_t>(b.stride) * b.height));
+    return std::unexpected(fmt::format("frame {}: {} bytes, {} rows of stride {} need {}", b.sequence, b.bytes.size(),
+                                       b.height, b.stride, static_cast<size_t>(b.stride) * b.height));
   Image img{b.width, b.height, 3, std::vector<uint8_t>(static_cast<size_t>(b.width) * b.height * 3)};
   for (int y = 0; y < b.height; ++y) {
     const uint8_t* src = b.bytes.data() + static_cast<size_t>(y) * b.stride;
@@ -61,7 +61,9 @@ std::expected<std::optional<Frame>, std::string> CameraDriver::next(std::chrono:
   if (!buffer) return std::unexpected(fmt::format("{}: {}", source_.name(), buffer.error()));
   if (!*buffer) return std::optional<Frame>{};
   const FrameBuffer& b = **buffer;
-  if (last_sequence_ && b.sequence != *last_sequence_ + 1) counters_.dropped += b.sequence - *last_sequence_ - 1;
+  // A gap forward is frames lost; a step back is the device restarting its count.
+  if (last_sequence_ && b.sequence > *last_sequence_ + 1) counters_.dropped += b.sequence - *last_sequence_ - 1;
+  if (last_sequence_ && b.sequence <= *last_sequence_) ++counters_.sequence_resets;
   last_sequence_ = b.sequence;
   auto image = to_rgb(b);
   if (!image) {

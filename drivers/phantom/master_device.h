@@ -19,13 +19,16 @@ struct MasterState {
   bool button1 = false;             // clutch
   bool button2 = false;
   bool in_inkwell = false;
-  bool homed = false;
+  bool homed = false;               // this driver has measured the encoder zeros
+  bool device_fault = false;        // the bridge reports an encoder fault or overheating
 };
 
 struct MasterCounters {
   uint64_t reports = 0;
   uint64_t bad_reports = 0;      // failed to decode: counted and dropped
   uint64_t sequence_gaps = 0;    // reports lost between two received ones
+  uint64_t out_of_order = 0;     // a repeated or older sequence number
+  uint64_t device_faults = 0;    // reports flagged with an encoder fault or overheating
   uint64_t read_errors = 0;
 };
 

@@ -25,30 +25,36 @@ std::expected<std::optional<MasterState>, std::string> PhantomDriver::read(std::
   }
   ++counters_.reports;
   if (last_sequence_) {
-    const uint16_t gap = static_cast<uint16_t>(report->sequence - *last_sequence_ - 1);
-    counters_.sequence_gaps += gap;
+    // Modulo 2^16: a forward step of up to half the range is loss, more is a repeat or reorder.
+    const uint16_t step = static_cast<uint16_t>(report->sequence - *last_sequence_);
+    if (step == 0 || step > 0x8000) ++counters_.out_of_order;
+    else counters_.sequence_gaps += step - 1u;
   }
   last_sequence_ = report->sequence;
 
   MasterState s;
   s.time = clock_.now();
   s.sequence = report->sequence;
+  s.device_fault = report->status & (ph::kStatusEncoderFault | ph::kStatusOverheat);
+  if (s.device_fault) ++counters_.device_faults;
   s.button1 = report->buttons & ph::kButton1;
   s.button2 = report->buttons & ph::kButton2;
   s.in_inkwell = report->buttons & ph::kInkwell;
-  // Resting in the inkwell puts the stylus at a known pose: that is the homing.
-  if (s.in_inkwell) {
+  // Resting in the inkwell puts the stylus at a known pose: that is the homing. Counts from a
+  // faulted encoder home nothing. (The bridge's own "homed" bit is no substitute: after a
+  // host restart the bridge may say homed while this driver has no zeros.)
+  if (s.in_inkwell && !s.device_fault) {
     for (int j = 0; j < ph::kJointCount; ++j) {
       const double cpr = j < 3 ? ph::kActuatedCountsPerRad : ph::kGimbalCountsPerRad;
-      calibration_.zero_counts[j] =
-          report->counts[j] - static_cast<int32_t>(std::lround(calibration_.inkwell_angles[j] * cpr));
+      calibration_.zero_counts[j] = static_cast<int64_t>(report->counts[j]) -
+                                    static_cast<int64_t>(std::llround(calibration_.inkwell_angles[j] * cpr));
     }
     homed_ = true;
   }
-  s.homed = homed_ || (report->status & ph::kStatusHomed);
+  s.homed = homed_;
   for (int j = 0; j < ph::kJointCount; ++j) {
     const double cpr = j < 3 ? ph::kActuatedCountsPerRad : ph::kGimbalCountsPerRad;
-    s.joints[j] = (report->counts[j] - calibration_.zero_counts[j]) / cpr;
+    s.joints[j] = static_cast<double>(static_cast<int64_t>(report->counts[j]) - calibration_.zero_counts[j]) / cpr;
   }
   return std::optional<MasterState>{s};
 }
@@ -56,8 +62,10 @@ std::expected<std::optional<MasterState>, std::string> PhantomDriver::read(std::
 std::expected<void, std::string> PhantomDriver::set_force(const std::array<double, 3>& newtons, bool enable) {
   ph::OutputReport r;
   for (int i = 0; i < 3; ++i) {
+    // Clamp before rounding: a huge value must saturate, not wrap to full force the other way.
     const double mn = std::isfinite(newtons[i]) ? newtons[i] * 1000.0 : 0.0;
-    r.force_milli[i] = static_cast<int16_t>(std::clamp<double>(std::lround(mn), -ph::kMaxForceMilliNewton, ph::kMaxForceMilliNewton));
+    const double limited = std::clamp(mn, -double(ph::kMaxForceMilliNewton), double(ph::kMaxForceMilliNewton));
+    r.force_milli[i] = static_cast<int16_t>(std::lround(limited));
   }
   r.motors_enabled = enable;
   const auto bytes = ph::encode_output(r);

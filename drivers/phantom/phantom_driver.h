@@ -10,7 +10,7 @@ struct PhantomCalibration {
   // Joint angles of the stylus resting in the inkwell; homing maps the counts seen there to these.
   std::array<double, 6> inkwell_angles{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   // Counts at zero angle, until homing measures them.
-  std::array<int32_t, 6> zero_counts{};
+  std::array<int64_t, 6> zero_counts{};
 };
 
 class PhantomDriver final : public MasterDevice {

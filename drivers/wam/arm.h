@@ -17,6 +17,7 @@ struct ArmState {
   std::vector<double> q;    // joint positions (rad, or m for prismatic joints)
   std::vector<double> qd;   // joint velocities
   ArmLifecycle lifecycle = ArmLifecycle::Unconfigured;
+  bool stale = false;       // this cycle's positions did not arrive: q, qd are the last known
   std::string fault;        // why, when lifecycle is Fault
 };
 

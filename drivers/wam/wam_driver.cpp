@@ -23,7 +23,6 @@ puck::Address to_group(int group) { return {puck::kHostId, group, true}; }
 
 WamDriver::WamDriver(CanBus& bus, Clock& clock, WamConfig config)
     : bus_(bus), clock_(clock), config_(std::move(config)) {
-  m2jp_ = config_.j2mp.inverse();
   state_.q.assign(dof(), 0.0);
   state_.qd.assign(dof(), 0.0);
 }
@@ -56,12 +55,28 @@ std::expected<int32_t, std::string> WamDriver::get_property(int id, int property
   return std::unexpected(fmt::format("puck {}: no reply to GET {}", id, property_id));
 }
 
+std::expected<void, std::string> WamDriver::validate_config() const {
+  const auto n = static_cast<size_t>(dof());
+  if (n == 0) return std::unexpected(std::string("no pucks"));
+  if (config_.j2mp.rows() != dof() || config_.j2mp.cols() != dof())
+    return std::unexpected(fmt::format("j2mp is {}x{}, expected {}x{}", config_.j2mp.rows(), config_.j2mp.cols(), n, n));
+  if (!config_.j2mp.allFinite() || Eigen::FullPivLU<Eigen::MatrixXd>(config_.j2mp).rank() != dof())
+    return std::unexpected(std::string("j2mp is not invertible"));
+  for (const auto* v : {&config_.joint_min, &config_.joint_max, &config_.joint_speed_max, &config_.inertia,
+                        &config_.damping})
+    if (v->size() != n) return std::unexpected(fmt::format("a per-joint list has {} entries, expected {}", v->size(), n));
+  for (size_t i = 0; i < n; ++i)
+    if (!(config_.joint_min[i] < config_.joint_max[i]) || !(config_.joint_speed_max[i] > 0) ||
+        !(config_.inertia[i] > 0) || !(config_.damping[i] >= 0))
+      return std::unexpected(fmt::format("joint {}: limits, speed limit, inertia or damping out of range", i + 1));
+  return {};
+}
+
 std::expected<void, std::string> WamDriver::configure() {
   if (state_.lifecycle != ArmLifecycle::Unconfigured && state_.lifecycle != ArmLifecycle::Fault)
     return std::unexpected(fmt::format("{}: configure: already configured", config_.name));
-  if (config_.j2mp.rows() != dof() || config_.j2mp.cols() != dof())
-    return std::unexpected(fmt::format("{}: j2mp is {}x{}, expected {}x{}", config_.name, config_.j2mp.rows(),
-                                       config_.j2mp.cols(), dof(), dof()));
+  if (auto v = validate_config(); !v) return std::unexpected(fmt::format("{}: config: {}", config_.name, v.error()));
+  m2jp_ = config_.j2mp.inverse();
   // Wake one puck at a time: their transceivers draw current as they power up, and talking
   // to the bus meanwhile drives them bus-off.
   for (int id : config_.puck_ids) {
@@ -96,6 +111,10 @@ std::expected<void, std::string> WamDriver::configure() {
     info.cts = *cts;
     info.ipnm = *ipnm;
     info.pidx = *pidx;
+    // Two pucks in one group on the same slot would both apply one joint's torque.
+    for (const auto& other : pucks_)
+      if ((other.id <= 4) == (id <= 4) && other.pidx == info.pidx)
+        return std::unexpected(fault(fmt::format("pucks {} and {} both have PIDX {}", other.id, id, info.pidx)));
     pucks_.push_back(info);
   }
   state_.lifecycle = ArmLifecycle::Configured;
@@ -146,7 +165,7 @@ std::expected<void, std::string> WamDriver::send_torques(const Eigen::VectorXd& 
   std::array<int32_t, 4> lower{}, upper{};
   bool has_upper = false;
   for (int i = 0; i < dof(); ++i) {
-    const double counts = std::floor(motor[i] * pucks_[i].ipnm);
+    const double counts = std::round(motor[i] * pucks_[i].ipnm);
     if (std::abs(counts) > puck::kMaxPackedTorque) ++counters_.saturated_torques;
     const int32_t c = static_cast<int32_t>(std::clamp<double>(counts, -puck::kMaxPackedTorque, puck::kMaxPackedTorque));
     if (pucks_[i].id <= 4) {
@@ -226,9 +245,11 @@ std::expected<ArmState, std::string> WamDriver::cycle() {
     if (++missed_cycles_ >= config_.max_missed_cycles) return std::unexpected(fault(r.error()));
     // One late reply is no reason to stop the arm, but no torque is computed blind.
     (void)send_zero_torques();
+    state_.stale = true;
     return state_;
   }
   missed_cycles_ = 0;
+  state_.stale = false;
   const int n = dof();
   const double dt = last_cycle_ ? seconds(now - *last_cycle_) : 0.0;
   for (int i = 0; i < n; ++i) {

@@ -35,6 +35,7 @@ class WamDriver final : public Arm {
   const std::vector<PuckInfo>& pucks() const { return pucks_; }
 
  private:
+  std::expected<void, std::string> validate_config() const;
   std::expected<int32_t, std::string> get_property(int puck, int property_id);
   std::expected<void, std::string> read_positions(Eigen::VectorXd& q);
   std::expected<void, std::string> send_torques(const Eigen::VectorXd& joint_torque);

@@ -58,5 +58,16 @@ TEST(CameraDriver, CountsDropsAndRefusesShortBuffers) {
   EXPECT_EQ(cam.counters().frames, 1u);
 }
 
+TEST(CameraDriver, ARestartedSequenceIsAResetNotFourBillionDrops) {
+  QueueSource src;
+  src.buffers.push_back({2, 1, 2, PixelFormat::Grey, {1, 2}, {}, 1000});
+  src.buffers.push_back({2, 1, 2, PixelFormat::Grey, {1, 2}, {}, 0});
+  CameraDriver cam(src, 0);
+  ASSERT_TRUE(cam.next(std::chrono::milliseconds(0)));
+  ASSERT_TRUE(cam.next(std::chrono::milliseconds(0)));
+  EXPECT_EQ(cam.counters().dropped, 0u);
+  EXPECT_EQ(cam.counters().sequence_resets, 1u);
+}
+
 }  // namespace
 }  // namespace pd::drivers

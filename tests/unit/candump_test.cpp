@@ -47,5 +47,12 @@ TEST(Candump, MalformedLinesAreRefusedWithAReason) {
   }
 }
 
+TEST(Candump, TimestampsAreDigitsOnly) {
+  EXPECT_FALSE(parse_candump("(5.-00001) can0 123#00"));
+  EXPECT_FALSE(parse_candump("(+5.000001) can0 123#00"));
+  EXPECT_FALSE(parse_candump("(99999999999999.000001) can0 123#00"));
+  EXPECT_FALSE(parse_candump("(.000001) can0 123#00"));
+}
+
 }  // namespace
 }  // namespace pd::fw

@@ -104,5 +104,45 @@ TEST(PhantomDriver, ForceOutputIsClampedToTheDeviceLimit) {
   EXPECT_TRUE(bridge.last_output()->motors_enabled);
 }
 
+TEST(PhantomDriver, OnlyItsOwnHomingCountsAndFaultsAreFlagged) {
+  SimClock clock;
+  ScriptedHid hid;
+  fw::phantom::InputReport r;
+  r.status = fw::phantom::kStatusHomed;   // the bridge says homed, but this driver never saw the inkwell
+  r.counts = {INT32_MAX, INT32_MIN, 0, 0, 0, 0};
+  auto push = [&](const fw::phantom::InputReport& rep) {
+    const auto b = fw::phantom::encode_input(rep);
+    hid.reports.emplace_back(b.begin(), b.end());
+  };
+  push(r);
+  r.sequence = 1;
+  r.status = fw::phantom::kStatusEncoderFault;
+  push(r);
+  r.sequence = 1;   // repeated
+  r.status = 0;
+  push(r);
+  drivers::PhantomDriver driver(hid, clock, {});
+  auto a = driver.read(std::chrono::milliseconds(0));
+  ASSERT_TRUE(a && *a);
+  EXPECT_FALSE((*a)->homed);
+  EXPECT_FALSE((*a)->device_fault);
+  EXPECT_NEAR((*a)->joints[0], INT32_MAX / fw::phantom::kActuatedCountsPerRad, 1e-6);
+  auto b = driver.read(std::chrono::milliseconds(0));
+  ASSERT_TRUE(b && *b);
+  EXPECT_TRUE((*b)->device_fault);
+  ASSERT_TRUE(driver.read(std::chrono::milliseconds(0)));
+  EXPECT_EQ(driver.counters().device_faults, 1u);
+  EXPECT_EQ(driver.counters().out_of_order, 1u);
+  EXPECT_EQ(driver.counters().sequence_gaps, 0u);
+}
+
+TEST(PhantomDriver, AHugeForceSaturatesInItsOwnDirection) {
+  SimClock clock;
+  mocks::SimPhantomBridge bridge(clock, [](TimePoint) { return mocks::HandSample{}; });
+  drivers::PhantomDriver driver(bridge, clock);
+  ASSERT_TRUE(driver.set_force({1e17, -1e17, 1e300}, true));
+  EXPECT_EQ(bridge.last_output()->force_milli, (std::array<int16_t, 3>{3300, -3300, 3300}));
+}
+
 }  // namespace
 }  // namespace pd

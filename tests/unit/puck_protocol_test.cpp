@@ -133,5 +133,11 @@ TEST(PuckProperties, TableLookupsAgree) {
   EXPECT_FALSE(property_from_name("NOPE"));
 }
 
+TEST(PuckIds, RemoteFramesAreNotPuckTraffic) {
+  CanFrame rtr = frame(0x423, {0, 0, 0});
+  rtr.remote = true;
+  EXPECT_FALSE(decode_id(rtr));
+}
+
 }  // namespace
 }  // namespace pd::fw::puck

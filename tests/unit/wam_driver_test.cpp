@@ -193,5 +193,35 @@ TEST(WamDriverFaults, OldFirmwareIsRefusedByName) {
   EXPECT_NE(r.error().find("puck 2: firmware VERS 150"), std::string::npos);
 }
 
+TEST(WamDriverFaults, TwoPucksOnOneTorqueSlotAreRefused) {
+  SimClock clock;
+  auto spec = mocks::SimArmSpec::wam4();
+  spec.pucks[1].pidx = 1;   // puck 2 claims puck 1's slot
+  mocks::SimArm arm(spec);
+  drivers::WamDriver wam(arm.bus(), clock, drivers::WamConfig::wam4());
+  auto r = wam.configure();
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("pucks 1 and 2 both have PIDX 1"), std::string::npos);
+}
+
+TEST(WamDriverFaults, ABadConfigIsRefusedBeforeAnyFrameIsSent) {
+  SimClock clock;
+  mocks::SimArm arm(mocks::SimArmSpec::wam4());
+  arm.bus().record(true);
+  auto singular = drivers::WamConfig::wam4();
+  singular.j2mp.row(1) = singular.j2mp.row(2);
+  drivers::WamDriver a(arm.bus(), clock, singular);
+  auto ra = a.configure();
+  ASSERT_FALSE(ra);
+  EXPECT_NE(ra.error().find("not invertible"), std::string::npos);
+  auto short_limits = drivers::WamConfig::wam4();
+  short_limits.joint_max.pop_back();
+  drivers::WamDriver b(arm.bus(), clock, short_limits);
+  auto rb = b.configure();
+  ASSERT_FALSE(rb);
+  EXPECT_NE(rb.error().find("3 entries, expected 4"), std::string::npos);
+  EXPECT_TRUE(arm.bus().log().empty());
+}
+
 }  // namespace
 }  // namespace pd

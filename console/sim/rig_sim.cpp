@@ -114,7 +114,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   drivers::PhantomDriver master(bridge, clock, calibration);
 
   site::OperatorSite op(clock, master, link.operator_end(), teleop_config, home);
-  predict::Predictor predictor({o.rig.plane_depth_fraction_of_reach * kin.reach(), 8}, camera);
+  predict::Predictor predictor({o.rig.plane_depth_fraction_of_reach * kin.reach(), 16}, camera);
 
   namespace fs = std::filesystem;
   std::error_code ec;

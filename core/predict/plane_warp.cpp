@@ -7,6 +7,13 @@
 #include <opencv2/imgproc.hpp>
 
 namespace pd::predict {
+namespace {
+
+constexpr int kTab = cv::INTER_TAB_SIZE, kBits = cv::INTER_BITS;
+constexpr float kOffset = 4096.0f;   // keeps coordinates positive so truncation rounds
+constexpr int kIntOffset = static_cast<int>(kOffset);
+
+}  // namespace
 
 Eigen::Matrix3d plane_homography(const geo::Pose& T_world_src, const geo::Pose& T_world_dst, const Plane& plane) {
   // Plane in destination coordinates: n_d . X = d_d.
@@ -20,12 +27,16 @@ Eigen::Matrix3d plane_homography(const geo::Pose& T_world_src, const geo::Pose& 
 PlaneWarp::PlaneWarp(const geo::CameraIntrinsics& dst, int grid_step) : dst_(dst), step_(std::max(1, grid_step)) {
   grid_w_ = (dst.width - 1 + step_ - 1) / step_ + 1;
   grid_h_ = (dst.height - 1 + step_ - 1) / step_ + 1;
-  grid_normalized_.reserve(static_cast<size_t>(grid_w_) * grid_h_);
   for (int gy = 0; gy < grid_h_; ++gy)
-    for (int gx = 0; gx < grid_w_; ++gx)
-      grid_normalized_.push_back(geo::pixel_to_normalized(dst, {double(gx * step_), double(gy * step_)}));
-  grid_x_.resize(grid_normalized_.size());
-  grid_y_.resize(grid_normalized_.size());
+    for (int gx = 0; gx < grid_w_; ++gx) {
+      const Eigen::Vector2d xu = geo::pixel_to_normalized(dst, {double(gx * step_), double(gy * step_)});
+      grid_u_.push_back(xu.x());
+      grid_v_.push_back(xu.y());
+    }
+  grid_x_.resize(grid_u_.size());
+  grid_y_.resize(grid_u_.size());
+  up_x_.resize(static_cast<size_t>(grid_h_) * dst.width);
+  up_y_.resize(static_cast<size_t>(grid_h_) * dst.width);
 }
 
 std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::CameraIntrinsics& c,
@@ -40,20 +51,49 @@ std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::
   constexpr double kOutside = -1.0e5;
   const double h00 = H(0, 0), h01 = H(0, 1), h02 = H(0, 2), h10 = H(1, 0), h11 = H(1, 1), h12 = H(1, 2),
                h20 = H(2, 0), h21 = H(2, 1), h22 = H(2, 2);
-  for (size_t i = 0; i < grid_normalized_.size(); ++i) {
-    const double u = grid_normalized_[i].x(), v = grid_normalized_[i].y();
+  // Branch-free, so the loop vectorizes; rays that miss the plane in front of the source
+  // (w <= 0), and anything not finite, are marked outside afterwards.
+  const size_t n = grid_u_.size();
+  const double* gu = grid_u_.data();
+  const double* gv = grid_v_.data();
+  double* gx = grid_x_.data();
+  double* gy = grid_y_.data();
+  for (size_t i = 0; i < n; ++i) {
+    const double u = gu[i], v = gv[i];
     const double w = h20 * u + h21 * v + h22;
-    double px = kOutside, py = kOutside;
-    if (w > 1e-9) {   // else the ray misses the plane in front of the source
-      const double x = (h00 * u + h01 * v + h02) / w, y = (h10 * u + h11 * v + h12) / w;
-      const double r2 = x * x + y * y;
-      const double radial = 1.0 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3));
-      px = c.fx * (x * radial + 2.0 * c.p1 * x * y + c.p2 * (r2 + 2.0 * x * x)) + c.cx;
-      py = c.fy * (y * radial + c.p1 * (r2 + 2.0 * y * y) + 2.0 * c.p2 * x * y) + c.cy;
-      if (!std::isfinite(px) || !std::isfinite(py)) px = py = kOutside;
+    const double inv_w = 1.0 / (w > 1e-9 ? w : 1e-9);
+    const double x = (h00 * u + h01 * v + h02) * inv_w, y = (h10 * u + h11 * v + h12) * inv_w;
+    const double r2 = x * x + y * y;
+    const double radial = 1.0 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3));
+    const double px = c.fx * (x * radial + 2.0 * c.p1 * x * y + c.p2 * (r2 + 2.0 * x * x)) + c.cx;
+    const double py = c.fy * (y * radial + c.p1 * (r2 + 2.0 * y * y) + 2.0 * c.p2 * x * y) + c.cy;
+    const bool ok = w > 1e-9 && px > -1e6 && px < 1e6 && py > -1e6 && py < 1e6;   // false for NaN too
+    gx[i] = ok ? px : kOutside;
+    gy[i] = ok ? py : kOutside;
+  }
+  // Each grid row interpolated along x to every pixel column, once per warp: rows between
+  // grid rows are then one multiply-add per pixel (the map is bilinear within a cell). In
+  // float, in 1/32-pixel units, offset so that truncation is rounding. Not clamped here:
+  // clamping a node before interpolating would move the pixels of every cell that straddles
+  // the image border; each pixel is clamped after.
+  const float inv_step = 1.0f / static_cast<float>(step_);
+  for (int r = 0; r < grid_h_; ++r) {
+    float* ux = &up_x_[static_cast<size_t>(r) * dst_.width];
+    float* uy = &up_y_[static_cast<size_t>(r) * dst_.width];
+    const size_t row = static_cast<size_t>(r) * grid_w_;
+    auto node = [&](const std::vector<double>& g, int col) {
+      return static_cast<float>(g[row + col] * kTab) + kOffset + 0.5f;
+    };
+    for (int x0 = 0, c0 = 0; x0 < dst_.width; x0 += step_, ++c0) {
+      const int c1 = std::min(c0 + 1, grid_w_ - 1);
+      const float ax = node(grid_x_, c0), ay = node(grid_y_, c0);
+      const float dx = (node(grid_x_, c1) - ax) * inv_step, dy = (node(grid_y_, c1) - ay) * inv_step;
+      const int n = std::min(step_, dst_.width - x0);
+      for (int k = 0; k < n; ++k) {
+        ux[x0 + k] = ax + dx * static_cast<float>(k);
+        uy[x0 + k] = ay + dy * static_cast<float>(k);
+      }
     }
-    grid_x_[i] = px;
-    grid_y_[i] = py;
   }
   // Bands of rows, each mapped and resampled while its map is in cache; bands run on
   // OpenCV's thread pool (or one after the other where threading is off).
@@ -61,59 +101,43 @@ std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::
   out.create(dst_.height, dst_.width, src.type());
   const int bands = (dst_.height + kBandRows - 1) / kBandRows;
   cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& r) {
-    BandBuffers buffers(dst_.width, grid_w_);
+    BandBuffers buffers(dst_.width);
     for (int b = r.start; b < r.end; ++b)
       warp_band(src, b * kBandRows, std::min(dst_.height, (b + 1) * kBandRows), buffers, out);
   });
   return {};
 }
 
-PlaneWarp::BandBuffers::BandBuffers(int width, int grid_w)
-    : col_x(grid_w), col_y(grid_w), row_x(width), row_y(width), xy(kBandRows, width, CV_16SC2),
-      frac(kBandRows, width, CV_16UC1) {}
+PlaneWarp::BandBuffers::BandBuffers(int width)
+    : row_x(width), row_y(width), xy(kBandRows, width, CV_16SC2), frac(kBandRows, width, CV_16UC1) {}
 
 void PlaneWarp::warp_band(const cv::Mat& src, int y_begin, int y_end, BandBuffers& b, cv::Mat& out) const {
-  // The grid, interpolated to every pixel straight into OpenCV's fixed-point map format
-  // (integer pixel, and a 1/32-pixel fraction index), so remap takes its fast path. Within a
-  // cell the map is bilinear, hence linear along a row. Rows are computed in float, in
-  // 1/32-pixel units (exact enough: < 1e-3 units at these magnitudes), in loops the compiler
-  // vectorizes with plain SSE2.
-  constexpr int kTab = cv::INTER_TAB_SIZE, kBits = cv::INTER_BITS;
-  // Clamped to just outside the image (remap gives border there), and kept positive by an
-  // offset so that truncation is rounding.
-  const double lo = -2.0, hi_x = src.cols + 1.0, hi_y = src.rows + 1.0;
-  constexpr float kOffset = 4096.0f;
-  constexpr int kIntOffset = static_cast<int>(kOffset);
-  const int step = step_;
-  const float inv_step = 1.0f / static_cast<float>(step);
+  // The band's rows, blended from the two upsampled grid rows around each, then packed into
+  // OpenCV's fixed-point map format (integer pixel, 1/32-pixel fraction index) so remap takes
+  // its fast path. Both loops are stride-1 and vectorize with plain SSE2.
+  const int w = dst_.width;
+  // Just outside the image, where remap gives border; also keeps every value within int16.
+  const float lo = -2.0f * kTab + kOffset, hi_x = (src.cols + 1.0f) * kTab + kOffset,
+              hi_y = (src.rows + 1.0f) * kTab + kOffset;
   for (int y = y_begin; y < y_end; ++y) {
-    const int gy = std::min(y / step, std::max(grid_h_ - 2, 0));
-    const double fy = std::min(1.0, double(y - gy * step) / step);
-    const size_t r0 = static_cast<size_t>(gy) * grid_w_;
-    const size_t r1 = static_cast<size_t>(std::min(gy + 1, grid_h_ - 1)) * grid_w_;
-    for (int gx = 0; gx < grid_w_; ++gx) {
-      const double vx = grid_x_[r0 + gx] + (grid_x_[r1 + gx] - grid_x_[r0 + gx]) * fy;
-      const double vy = grid_y_[r0 + gx] + (grid_y_[r1 + gx] - grid_y_[r0 + gx]) * fy;
-      b.col_x[gx] = static_cast<float>(std::clamp(vx, lo, hi_x) * kTab) + kOffset + 0.5f;
-      b.col_y[gx] = static_cast<float>(std::clamp(vy, lo, hi_y) * kTab) + kOffset + 0.5f;
-    }
-    for (int x0 = 0, gx = 0; x0 < dst_.width; x0 += step, ++gx) {
-      const int g1 = std::min(gx + 1, grid_w_ - 1);
-      const float bx = b.col_x[gx], by = b.col_y[gx];
-      const float dx = (b.col_x[g1] - bx) * inv_step, dy = (b.col_y[g1] - by) * inv_step;
-      const int n = std::min(step, dst_.width - x0);
-      float* rx = &b.row_x[x0];
-      float* ry = &b.row_y[x0];
-      for (int k = 0; k < n; ++k) {
-        rx[k] = bx + dx * static_cast<float>(k);
-        ry[k] = by + dy * static_cast<float>(k);
-      }
+    const int gy = std::min(y / step_, std::max(grid_h_ - 2, 0));
+    const float fy = std::min(1.0f, static_cast<float>(y - gy * step_) / static_cast<float>(step_));
+    const int gy1 = std::min(gy + 1, grid_h_ - 1);
+    const float* x0 = &up_x_[static_cast<size_t>(gy) * w];
+    const float* x1 = &up_x_[static_cast<size_t>(gy1) * w];
+    const float* y0 = &up_y_[static_cast<size_t>(gy) * w];
+    const float* y1 = &up_y_[static_cast<size_t>(gy1) * w];
+    float* rx = b.row_x.data();
+    float* ry = b.row_y.data();
+    for (int x = 0; x < w; ++x) {
+      rx[x] = std::min(std::max(x0[x] + (x1[x] - x0[x]) * fy, lo), hi_x);
+      ry[x] = std::min(std::max(y0[x] + (y1[x] - y0[x]) * fy, lo), hi_y);
     }
     auto* xy = b.xy.ptr<int16_t>(y - y_begin);
     auto* frac = b.frac.ptr<uint16_t>(y - y_begin);
-    for (int x = 0; x < dst_.width; ++x) {
-      const int32_t X = static_cast<int32_t>(b.row_x[x]) - kIntOffset;
-      const int32_t Y = static_cast<int32_t>(b.row_y[x]) - kIntOffset;
+    for (int x = 0; x < w; ++x) {
+      const int32_t X = static_cast<int32_t>(rx[x]) - kIntOffset;
+      const int32_t Y = static_cast<int32_t>(ry[x]) - kIntOffset;
       xy[2 * x] = static_cast<int16_t>(X >> kBits);
       xy[2 * x + 1] = static_cast<int16_t>(Y >> kBits);
       frac[x] = static_cast<uint16_t>((Y & (kTab - 1)) * kTab + (X & (kTab - 1)));

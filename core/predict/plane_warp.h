@@ -22,7 +22,7 @@ class PlaneWarp {
  public:
   // The output view's intrinsics; the exact map is computed every `grid_step` pixels and
   // interpolated between (it is smooth: a homography composed with the lens polynomial).
-  explicit PlaneWarp(const geo::CameraIntrinsics& dst, int grid_step = 8);
+  explicit PlaneWarp(const geo::CameraIntrinsics& dst, int grid_step = 16);
 
   // Warps `src` (CV_8UC3 or CV_8UC1, taken with `src_camera`) through normalized-coordinate
   // homography H (dst -> src) into `out`. Pixels that see no part of the source are black.
@@ -40,12 +40,13 @@ class PlaneWarp {
   geo::CameraIntrinsics dst_;
   int step_;
   int grid_w_, grid_h_;
-  std::vector<Eigen::Vector2d> grid_normalized_;   // undistorted rays of the grid nodes
+  std::vector<double> grid_u_, grid_v_;            // undistorted rays of the grid nodes
   std::vector<double> grid_x_, grid_y_;            // source pixel of each grid node
   static constexpr int kBandRows = 32;
+  std::vector<float> up_x_, up_y_;                 // grid rows upsampled to every column
   struct BandBuffers {
-    BandBuffers(int width, int grid_w);
-    std::vector<float> col_x, col_y, row_x, row_y;   // one row, in 1/32-pixel units
+    explicit BandBuffers(int width);
+    std::vector<float> row_x, row_y;                 // one row, in 1/32-pixel units
     cv::Mat xy, frac;                                // one band, OpenCV's fixed-point map format
   };
   void warp_band(const cv::Mat& src, int y_begin, int y_end, BandBuffers& buffers, cv::Mat& out) const;

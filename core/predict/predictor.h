@@ -36,7 +36,7 @@ struct Prediction {
 
 struct PredictorConfig {
   double default_plane_depth = 0.8;   // m; the paper's 80% of the arm's reach
-  int warp_grid_step = 8;
+  int warp_grid_step = 16;
 };
 
 class Predictor {

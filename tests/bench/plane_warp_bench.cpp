@@ -1,5 +1,5 @@
 // The plane warp at 640x480: pose -> homography -> warped image, as the predictor runs it
-// once per displayed frame (Arg: the exact map's grid step; the predictor uses 8). The
+// once per displayed frame (Arg: the exact map's grid step; the predictor uses 16). The
 // issue's target is at most 1 ms per frame on one core. BM_RemapOnly is OpenCV's resampling
 // alone with a ready map, the floor under any remap-based warp: compare within one run.
 //   build/bin/plane_warp_bench                  (one core: OpenCV threading off)

@@ -94,7 +94,7 @@ TEST(PlaneWarp, MatchesTheAnalyticHomographyWithoutDistortion) {
   cv::warpPerspective(src, expected, M, src.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP);
   PlaneWarp warp(cam);
   ASSERT_TRUE(warp.warp(src, cam, kSource, dst, plane, got));
-  EXPECT_LT(mean_abs_diff(got, expected, {40, 40, 560, 400}), 0.5);
+  EXPECT_LT(mean_abs_diff(got, expected, {40, 40, 560, 400}), 0.05);
 }
 
 TEST(PlaneWarp, HonoursLensDistortionOnBothSides) {
@@ -116,7 +116,14 @@ TEST(PlaneWarp, HonoursLensDistortionOnBothSides) {
   cv::remap(src, expected, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
   PlaneWarp warp(cam);
   ASSERT_TRUE(warp.warp(src, cam, kSource, dst, plane, got));
-  EXPECT_LT(mean_abs_diff(got, expected, {40, 40, 560, 400}), 0.3);
+  EXPECT_LT(mean_abs_diff(got, expected, {40, 40, 560, 400}), 0.05);
+  // The grid is an approximation of that map, and a close one at every step it may use.
+  for (int step : {4, 8, 16, 32}) {
+    PlaneWarp coarse(cam, step);
+    cv::Mat g;
+    ASSERT_TRUE(coarse.warp(src, cam, kSource, dst, plane, g));
+    EXPECT_LT(mean_abs_diff(g, expected, {0, 0, 640, 480}), 0.1) << "grid step " << step;
+  }
   // And ignoring the lens would be visibly wrong.
   geo::CameraIntrinsics pinhole = cam;
   pinhole.k1 = pinhole.k2 = pinhole.p1 = pinhole.p2 = pinhole.k3 = 0;

@@ -7,13 +7,6 @@
 #include <opencv2/imgproc.hpp>
 
 namespace pd::predict {
-namespace {
-
-constexpr int kTab = cv::INTER_TAB_SIZE, kBits = cv::INTER_BITS;
-constexpr float kOffset = 4096.0f;   // keeps coordinates positive so truncation rounds
-constexpr int kIntOffset = static_cast<int>(kOffset);
-
-}  // namespace
 
 Eigen::Matrix3d plane_homography(const geo::Pose& T_world_src, const geo::Pose& T_world_dst, const Plane& plane) {
   // Plane in destination coordinates: n_d . X = d_d.
@@ -72,17 +65,16 @@ std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::
     gy[i] = ok ? py : kOutside;
   }
   // Each grid row interpolated along x to every pixel column, once per warp: rows between
-  // grid rows are then one multiply-add per pixel (the map is bilinear within a cell). In
-  // float, in 1/32-pixel units, offset so that truncation is rounding. Not clamped here:
-  // clamping a node before interpolating would move the pixels of every cell that straddles
-  // the image border; each pixel is clamped after.
+  // grid rows are then one multiply-add per pixel (the map is bilinear within a cell). Not
+  // clamped here: clamping a node before interpolating would move the pixels of every cell
+  // that straddles the image border; each pixel is clamped after.
   const float inv_step = 1.0f / static_cast<float>(step_);
   for (int r = 0; r < grid_h_; ++r) {
     float* ux = &up_x_[static_cast<size_t>(r) * dst_.width];
     float* uy = &up_y_[static_cast<size_t>(r) * dst_.width];
     const size_t row = static_cast<size_t>(r) * grid_w_;
     auto node = [&](const std::vector<double>& g, int col) {
-      return static_cast<float>(g[row + col] * kTab) + kOffset + 0.5f;
+      return static_cast<float>(g[row + col]);
     };
     for (int x0 = 0, c0 = 0; x0 < dst_.width; x0 += step_, ++c0) {
       const int c1 = std::min(c0 + 1, grid_w_ - 1);
@@ -108,17 +100,29 @@ std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::
   return {};
 }
 
-PlaneWarp::BandBuffers::BandBuffers(int width)
-    : row_x(width), row_y(width), xy(kBandRows, width, CV_16SC2), frac(kBandRows, width, CV_16UC1) {}
+namespace {
+
+// out = clamp(a + (b - a) * f, lo, hi), element-wise. Built for AVX2 too, picked at run time
+// where the CPU has it (twice the lanes of the SSE2 baseline).
+__attribute__((target_clones("avx2", "default"))) void blend_rows(const float* __restrict a,
+                                                                   const float* __restrict b, float f, float lo,
+                                                                   float hi, int n, float* __restrict out) {
+  for (int x = 0; x < n; ++x) {
+    const float v = a[x] + (b[x] - a[x]) * f;
+    out[x] = v < lo ? lo : (v > hi ? hi : v);
+  }
+}
+
+}  // namespace
+
+PlaneWarp::BandBuffers::BandBuffers(int width) : map_x(kBandRows, width, CV_32FC1), map_y(kBandRows, width, CV_32FC1) {}
 
 void PlaneWarp::warp_band(const cv::Mat& src, int y_begin, int y_end, BandBuffers& b, cv::Mat& out) const {
-  // The band's rows, blended from the two upsampled grid rows around each, then packed into
-  // OpenCV's fixed-point map format (integer pixel, 1/32-pixel fraction index) so remap takes
-  // its fast path. Both loops are stride-1 and vectorize with plain SSE2.
+  // The band's rows, blended from the two upsampled grid rows around each and clamped to
+  // just outside the image (remap gives border there). One stride-1 loop per row, which the
+  // compiler vectorizes; remap turns the float maps into its fixed-point form with SIMD.
   const int w = dst_.width;
-  // Just outside the image, where remap gives border; also keeps every value within int16.
-  const float lo = -2.0f * kTab + kOffset, hi_x = (src.cols + 1.0f) * kTab + kOffset,
-              hi_y = (src.rows + 1.0f) * kTab + kOffset;
+  const float lo = -2.0f, hi_x = src.cols + 1.0f, hi_y = src.rows + 1.0f;
   for (int y = y_begin; y < y_end; ++y) {
     const int gy = std::min(y / step_, std::max(grid_h_ - 2, 0));
     const float fy = std::min(1.0f, static_cast<float>(y - gy * step_) / static_cast<float>(step_));
@@ -127,25 +131,13 @@ void PlaneWarp::warp_band(const cv::Mat& src, int y_begin, int y_end, BandBuffer
     const float* x1 = &up_x_[static_cast<size_t>(gy1) * w];
     const float* y0 = &up_y_[static_cast<size_t>(gy) * w];
     const float* y1 = &up_y_[static_cast<size_t>(gy1) * w];
-    float* rx = b.row_x.data();
-    float* ry = b.row_y.data();
-    for (int x = 0; x < w; ++x) {
-      rx[x] = std::min(std::max(x0[x] + (x1[x] - x0[x]) * fy, lo), hi_x);
-      ry[x] = std::min(std::max(y0[x] + (y1[x] - y0[x]) * fy, lo), hi_y);
-    }
-    auto* xy = b.xy.ptr<int16_t>(y - y_begin);
-    auto* frac = b.frac.ptr<uint16_t>(y - y_begin);
-    for (int x = 0; x < w; ++x) {
-      const int32_t X = static_cast<int32_t>(rx[x]) - kIntOffset;
-      const int32_t Y = static_cast<int32_t>(ry[x]) - kIntOffset;
-      xy[2 * x] = static_cast<int16_t>(X >> kBits);
-      xy[2 * x + 1] = static_cast<int16_t>(Y >> kBits);
-      frac[x] = static_cast<uint16_t>((Y & (kTab - 1)) * kTab + (X & (kTab - 1)));
-    }
+    blend_rows(x0, x1, fy, lo, hi_x, w, b.map_x.ptr<float>(y - y_begin));
+    blend_rows(y0, y1, fy, lo, hi_y, w, b.map_y.ptr<float>(y - y_begin));
   }
   cv::Mat band = out.rowRange(y_begin, y_end);
-  cv::remap(src, band, b.xy.rowRange(0, y_end - y_begin), b.frac.rowRange(0, y_end - y_begin), cv::INTER_LINEAR,
-            cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  const int rows = y_end - y_begin;
+  cv::remap(src, band, b.map_x.rowRange(0, rows), b.map_y.rowRange(0, rows), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+            cv::Scalar::all(0));
 }
 
 std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::CameraIntrinsics& c,

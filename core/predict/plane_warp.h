@@ -46,8 +46,7 @@ class PlaneWarp {
   std::vector<float> up_x_, up_y_;                 // grid rows upsampled to every column
   struct BandBuffers {
     explicit BandBuffers(int width);
-    std::vector<float> row_x, row_y;                 // one row, in 1/32-pixel units
-    cv::Mat xy, frac;                                // one band, OpenCV's fixed-point map format
+    cv::Mat map_x, map_y;                            // one band of the map, source pixels
   };
   void warp_band(const cv::Mat& src, int y_begin, int y_end, BandBuffers& buffers, cv::Mat& out) const;
 };

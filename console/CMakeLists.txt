@@ -11,3 +11,6 @@ target_include_directories(pd_sim PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_executable(pd-sim sim/pd_sim_main.cpp)
 target_link_libraries(pd-sim PRIVATE pd_sim)
+
+add_executable(pd-diag diag/pd_diag_main.cpp)
+target_link_libraries(pd-diag PRIVATE pd_firmware_iface)

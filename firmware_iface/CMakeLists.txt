@@ -1,8 +1,9 @@
-# Wire formats only: pure functions, no I/O, std only.
+# Wire formats only: pure functions, no I/O; std and fmt only.
 add_library(pd_firmware_iface STATIC
   puck_protocol.cpp
   puck_properties.cpp
   phantom_hid_report.cpp
-  candump.cpp)
+  candump.cpp
+  puck_traffic.cpp)
 target_include_directories(pd_firmware_iface PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pd_firmware_iface PUBLIC fmt::fmt)

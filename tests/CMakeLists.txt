@@ -9,7 +9,8 @@ function(pd_test name)
 endfunction()
 
 set(PD_TEST_LIBS pd_firmware_iface)
-pd_test(firmware_iface_test unit/puck_protocol_test.cpp unit/phantom_hid_report_test.cpp unit/candump_test.cpp)
+pd_test(firmware_iface_test unit/puck_protocol_test.cpp unit/phantom_hid_report_test.cpp unit/candump_test.cpp
+  unit/puck_traffic_test.cpp)
 
 set(PD_TEST_LIBS pd_geometry pd_teleop pd_link)
 pd_test(core_test unit/geometry_test.cpp unit/teleop_test.cpp unit/link_test.cpp)
@@ -50,5 +51,13 @@ add_test(NAME pd_sim_cli_bad_config COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_
   -DARGS=--config\;/nonexistent/rig.json -DEXPECT_RC=2 -DEXPECT_TEXT=--config -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_sim_cli_help COMMAND $<TARGET_FILE:pd-sim> --help)
 set_tests_properties(pd_sim_cli_help PROPERTIES PASS_REGULAR_EXPRESSION "--save-frames")
+
+# pd-diag can decode: a real pd-sim CAN log decodes line for line; garbage names its line.
+add_test(NAME pd_diag_decodes_a_pd_sim_can_log COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_can_decode_test.sh
+  $<TARGET_FILE:pd-sim> $<TARGET_FILE:pd-diag>)
+add_test(NAME pd_diag_cli_unknown_tool COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
+  -DARGS=frobnicate -DEXPECT_RC=2 -DEXPECT_TEXT=frobnicate -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_diag_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
+  -DARGS=can\;decode\;--xml -DEXPECT_RC=2 -DEXPECT_TEXT=--xml -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 
 add_subdirectory(bench)

@@ -67,6 +67,11 @@ int main(int argc, char** argv) {
          o.save_frames = true;
          return {};
        }},
+      {"can-log", false, "log every frame on the simulated CAN bus to OUT/can.log (candump -L format)",
+       [&](const std::string&) -> std::expected<void, std::string> {
+         o.can_log = true;
+         return {};
+       }},
       {"help", false, "this text",
        [&](const std::string&) -> std::expected<void, std::string> {
          help = true;

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "console/sim/scripted_operator.h"
+#include "firmware_iface/candump.h"
 #include "console/sim/standard_motion.h"
 #include "core/geometry/arm_kinematics.h"
 #include "core/predict/image_quality.h"
@@ -95,6 +96,27 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   site::RemoteConfig remote_config;
   remote_config.camera = camera;
   site::RemoteSite remote(clock, wam, camera_driver, kin, link.remote_end(), remote_config);
+  // The bus traffic as candump -L would log it from a real interface, timed from the start.
+  std::FILE* can_log = nullptr;
+  const TimePoint log_start = clock.now();
+  if (o.can_log) {
+    const std::string path = (std::filesystem::path(o.out_dir) / "can.log").string();
+    std::error_code mk;
+    std::filesystem::create_directories(o.out_dir, mk);
+    can_log = std::fopen(path.c_str(), "w");
+    if (!can_log) return std::unexpected(fmt::format("{}: cannot open for writing", path));
+    arm.bus().set_tap([&](const fw::CanFrame& f) {
+      const auto us = std::chrono::duration_cast<std::chrono::microseconds>(clock.now() - log_start).count();
+      std::fputs((fw::format_candump({us, "sim0", f}) + "\n").c_str(), can_log);
+    });
+  }
+  struct CloseLog {
+    std::FILE*& f;
+    ~CloseLog() {
+      if (f) std::fclose(f);
+    }
+  } close_log{can_log};
+
   // Waking the pucks takes a while of (simulated) time; the operator arrives after it.
   if (auto r = remote.start(); !r) return std::unexpected("remote site: " + r.error());
 

@@ -24,6 +24,7 @@ struct SimOptions {
   std::string out_dir = "pd-sim-out";
   bool save_frames = false;    // every displayed frame as a PNG side-by-side
   int preview_every = 30;      // otherwise every Nth frame (0: none)
+  bool can_log = false;        // every frame on the simulated CAN bus to OUT/can.log (candump -L)
   double display_hz = 30.0;
   RigConfig rig;
 };

@@ -6,11 +6,13 @@ std::expected<void, std::string> SimCanBus::send(const fw::CanFrame& frame) {
   if (frame.len > 8) return std::unexpected(std::string("sim: frame longer than 8 bytes"));
   ++counters_.host_frames;
   if (recording_) log_.push_back(frame);
+  if (tap_) tap_(frame);
   std::vector<fw::CanFrame> replies;
   for (auto* n : nodes_) n->on_frame(frame, replies);
   for (auto& r : replies) {
     ++counters_.node_frames;
     if (recording_) log_.push_back(r);
+    if (tap_) tap_(r);
     to_host_.push_back(r);
   }
   return {};

@@ -3,6 +3,7 @@
 // frame the host sends reaches every node (as on a real bus); nodes answer into the host's
 // receive queue. Synchronous: replies are there as soon as send() returns.
 #include <deque>
+#include <functional>
 #include <vector>
 
 #include "drivers/can/can_bus.h"
@@ -29,6 +30,8 @@ class SimCanBus final : public drivers::CanBus {
   std::string name() const override { return "sim"; }
   // Every frame on the bus in order, when recording is on (for tests and `can dump`).
   void record(bool on) { recording_ = on; }
+  // Called with every frame on the bus as it goes by (for logs such as pd-sim --can-log).
+  void set_tap(std::function<void(const fw::CanFrame&)> tap) { tap_ = std::move(tap); }
   const std::vector<fw::CanFrame>& log() const { return log_; }
   const SimBusCounters& counters() const { return counters_; }
 
@@ -36,6 +39,7 @@ class SimCanBus final : public drivers::CanBus {
   std::vector<SimCanNode*> nodes_;
   std::deque<fw::CanFrame> to_host_;
   bool recording_ = false;
+  std::function<void(const fw::CanFrame&)> tap_;
   std::vector<fw::CanFrame> log_;
   SimBusCounters counters_;
 };

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# pd-sim --can-log writes the simulated bus in candump -L format; pd-diag can decode must
+# decode every line of it, and must name the line of anything that is not puck traffic.
+set -euo pipefail
+sim=$1 diag=$2
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+"$sim" --duration 0.3 --can-log --out "$out" > /dev/null 2>&1
+lines=$(wc -l < "$out/can.log")
+(( lines > 500 )) || { echo "can.log has only $lines lines"; exit 1; }
+"$diag" can decode < "$out/can.log" > "$out/decoded.txt"
+[[ $(wc -l < "$out/decoded.txt") -eq $lines ]] || { echo "decoded line count differs"; exit 1; }
+grep -q "host -> puck 1: SET STAT = 2" "$out/decoded.txt" || { echo "no wake of puck 1"; exit 1; }
+grep -q "host -> group 4: SET MODE = 2" "$out/decoded.txt" || { echo "no torque mode"; exit 1; }
+grep -q "puck 6 -> group 3: position" "$out/decoded.txt" || { echo "no position from puck 6"; exit 1; }
+"$diag" can decode --json < "$out/can.log" > "$out/decoded.json"
+head -1 "$out/decoded.json" | grep -q '"kind":"set"' || { echo "json"; exit 1; }
+# Garbage: exit 1, the line named on stderr, the good lines still decoded.
+printf '(0.000000) can0 003#850002000000\nnot a candump line\n(0.000001) can0 404#30\n' > "$out/mixed.log"
+if "$diag" can decode < "$out/mixed.log" > "$out/mixed.txt" 2> "$out/mixed.err"; then
+  echo "garbage was accepted"; exit 1
+fi
+grep -q "line 2:" "$out/mixed.err" || { echo "bad line not named"; cat "$out/mixed.err"; exit 1; }
+[[ $(wc -l < "$out/mixed.txt") -eq 2 ]] || { echo "good lines lost"; exit 1; }
+echo "pd-diag can decode: $lines lines decoded"

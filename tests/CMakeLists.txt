@@ -37,9 +37,6 @@ set(PD_TEST_LIBS pd_sim)
 pd_test(pd_sim_test integration/pd_sim_test.cpp unit/rig_config_test.cpp)
 
 # The program's own contract: usage errors exit 2 with one line naming the flag.
-add_test(NAME pd_sim_cli_unknown_flag COMMAND $<TARGET_FILE:pd-sim> --bogus)
-set_tests_properties(pd_sim_cli_unknown_flag PROPERTIES WILL_FAIL FALSE
-  PASS_REGULAR_EXPRESSION "pd-sim: --bogus: unknown flag")
 add_test(NAME pd_sim_cli_bad_value COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
   -DARGS=--duration\;abc -DEXPECT_RC=2 -DEXPECT_TEXT=--duration -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_sim_cli_unknown_flag_rc COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
@@ -49,8 +46,11 @@ add_test(NAME pd_sim_cli_bad_size COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FI
 
 add_test(NAME pd_sim_cli_bad_config COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
   -DARGS=--config\;/nonexistent/rig.json -DEXPECT_RC=2 -DEXPECT_TEXT=--config -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
-add_test(NAME pd_sim_cli_help COMMAND $<TARGET_FILE:pd-sim> --help)
-set_tests_properties(pd_sim_cli_help PROPERTIES PASS_REGULAR_EXPRESSION "--save-frames")
+add_test(NAME pd_sim_cli_help COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
+  -DARGS=--help -DEXPECT_RC=0 -DEXPECT_STDOUT=--save-frames -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+# The program's output contract: metrics.json with its keys, null where no frame was scored.
+add_test(NAME pd_sim_writes_the_metrics_contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_sim_metrics_test.sh
+  $<TARGET_FILE:pd-sim>)
 
 # pd-diag can decode: a real pd-sim CAN log decodes line for line; garbage names its line.
 add_test(NAME pd_diag_decodes_a_pd_sim_can_log COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_can_decode_test.sh

@@ -57,9 +57,15 @@ std::expected<void, std::string> write_metrics(const std::string& path, const nl
     std::ofstream f(tmp);
     if (!f) return std::unexpected(fmt::format("{}: cannot open for writing", tmp));
     f << metrics.dump(2) << "\n";
-    if (!f.flush()) return std::unexpected(fmt::format("{}: write failed", tmp));
+    if (!f.flush()) {
+      std::remove(tmp.c_str());
+      return std::unexpected(fmt::format("{}: write failed", tmp));
+    }
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return std::unexpected(fmt::format("{}: rename failed", path));
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return std::unexpected(fmt::format("{}: rename failed", path));
+  }
   return {};
 }
 

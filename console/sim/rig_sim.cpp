@@ -60,6 +60,16 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   // a third of the run went there. Keep them on the heap, where freed blocks are reused.
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  // The output folder first: a failed or shorter run must not leave an earlier run's
+  // figures or frames looking current.
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(fs::path(o.out_dir) / "frames", ec);
+  if (ec) return std::unexpected(fmt::format("{}: cannot create: {}", o.out_dir, ec.message()));
+  fs::remove(fs::path(o.out_dir) / "metrics.json", ec);
+  for (const auto& e : fs::directory_iterator(fs::path(o.out_dir) / "frames", ec))
+    if (e.path().extension() == ".png" && e.path().filename().string().starts_with("frame_")) fs::remove(e.path(), ec);
+
   SimResult result;
   result.modes["delayed"];   // the contract's modes exist even when no frame was scored
   result.modes["plane"];
@@ -98,16 +108,15 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   site::RemoteSite remote(clock, wam, camera_driver, kin, link.remote_end(), remote_config);
   // The bus traffic as candump -L would log it from a real interface, timed from the start.
   std::FILE* can_log = nullptr;
+  bool can_log_failed = false;
   const TimePoint log_start = clock.now();
   if (o.can_log) {
     const std::string path = (std::filesystem::path(o.out_dir) / "can.log").string();
-    std::error_code mk;
-    std::filesystem::create_directories(o.out_dir, mk);
     can_log = std::fopen(path.c_str(), "w");
     if (!can_log) return std::unexpected(fmt::format("{}: cannot open for writing", path));
     arm.bus().set_tap([&](const fw::CanFrame& f) {
       const auto us = std::chrono::duration_cast<std::chrono::microseconds>(clock.now() - log_start).count();
-      std::fputs((fw::format_candump({us, "sim0", f}) + "\n").c_str(), can_log);
+      if (std::fputs((fw::format_candump({us, "sim0", f}) + "\n").c_str(), can_log) < 0) can_log_failed = true;
     });
   }
   struct CloseLog {
@@ -138,10 +147,6 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   site::OperatorSite op(clock, master, link.operator_end(), teleop_config, home);
   predict::Predictor predictor({o.rig.plane_depth_fraction_of_reach * kin.reach(), 16}, camera);
 
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::create_directories(fs::path(o.out_dir) / "frames", ec);
-  if (ec) return std::unexpected(fmt::format("{}: cannot create: {}", o.out_dir, ec.message()));
 
   const Duration tick = std::chrono::milliseconds(1);
   const Duration display_period = from_seconds(1.0 / o.display_hz);
@@ -223,6 +228,8 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
       {"operator.frames_rejected", double(oc.frames_rejected)},
       {"display.frames", double(displayed)},
   };
+  if (can_log && (can_log_failed || std::fflush(can_log) != 0))
+    return std::unexpected(fmt::format("{}/can.log: write failed (disk full?)", o.out_dir));
   if (wam.state().lifecycle == drivers::ArmLifecycle::Fault)
     return std::unexpected("the arm faulted during the run: " + wam.state().fault);
   return result;

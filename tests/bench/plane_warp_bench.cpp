@@ -40,7 +40,10 @@ void BM_PlaneWarp640x480(benchmark::State& state) {
   cv::Mat out;
   int64_t i = 0;
   for (auto _ : state) {
-    warp.warp(f.src, f.cam, f.from, f.desired(i++), plane, out);
+    if (auto r = warp.warp(f.src, f.cam, f.from, f.desired(i++), plane, out); !r) {
+      state.SkipWithError(r.error().c_str());
+      break;
+    }
     benchmark::DoNotOptimize(out.data);
   }
   state.SetItemsProcessed(state.iterations());

@@ -29,6 +29,7 @@ TEST(PdSim, PlaneWarpBeatsDelayedVideoByTwoDecibelsWhileMoving) {
   ASSERT_TRUE(r) << r.error();
   EXPECT_GT(r->frames, 250);
   EXPECT_GT(r->moving_frames, 100);
+  EXPECT_LT(r->moving_frames, r->frames - 30);   // the script holds still at home and at each letter
   const double delayed = mean(r->modes.at("delayed").psnr_moving);
   const double plane = mean(r->modes.at("plane").psnr_moving);
   EXPECT_GE(plane, delayed + 2.0) << "plane " << plane << " dB, delayed " << delayed << " dB";

@@ -69,6 +69,35 @@ TEST_F(SceneRenderTest, LetterCardsAppearWhereTheDistortedCameraModelProjectsThe
   }
 }
 
+TEST_F(SceneRenderTest, TheLensPassAppliesTheCameraModelsDistortion) {
+  // The same view through an ideal pinhole of the same focal length, resampled through the
+  // camera model (distorted pixel -> undistorted ray -> pinhole pixel), must match what the
+  // renderer's lens pass produced; the pinhole image as it is must not.
+  geo::CameraIntrinsics pinhole = camera_;
+  pinhole.k1 = pinhole.k2 = pinhole.p1 = pinhole.p2 = pinhole.k3 = 0;
+  auto ideal = mocks::SceneRenderer::create(*scene_, pinhole);
+  ASSERT_TRUE(ideal) << ideal.error();
+  const geo::Pose pose = geo::look_at({0.08, -0.05, 0.6}, {0.0, 0.0, 0.05}, {0, -1, 0});
+  const cv::Mat lens = render(pose);
+  cv::Mat flat;
+  ASSERT_TRUE((*ideal)->render(pose, flat));
+  cv::Mat map(camera_.height, camera_.width, CV_32FC2);
+  for (int y = 0; y < camera_.height; ++y)
+    for (int x = 0; x < camera_.width; ++x) {
+      const Eigen::Vector2d xu = geo::pixel_to_normalized(camera_, {double(x), double(y)});
+      map.at<cv::Vec2f>(y, x) = {float(pinhole.fx * xu.x() + pinhole.cx), float(pinhole.fy * xu.y() + pinhole.cy)};
+    }
+  cv::Mat expected;
+  cv::remap(flat, expected, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  const cv::Rect inner(8, 8, camera_.width - 16, camera_.height - 16);
+  const double matched = predict::psnr_db(lens(inner), expected(inner));
+  const double ignored = predict::psnr_db(lens(inner), flat(inner));
+  EXPECT_GT(matched, 30.0) << "matched " << matched << " dB, without the lens " << ignored << " dB";
+  EXPECT_GT(matched, ignored + 8.0);
+  RecordProperty("matched_db", std::to_string(matched));
+  RecordProperty("without_lens_db", std::to_string(ignored));
+}
+
 TEST_F(SceneRenderTest, PureRotationIsPredictedExactlyByThePlaneWarp) {
   // A rotation about the camera centre needs no depth: any plane gives the true view.
   const geo::Pose a = geo::look_at({0.05, 0.02, 0.7}, {0.0, 0.0, 0.0}, {0, -1, 0});
@@ -82,14 +111,16 @@ TEST_F(SceneRenderTest, PureRotationIsPredictedExactlyByThePlaneWarp) {
   cv::cvtColor(predicted, valid, cv::COLOR_RGB2GRAY);
   valid = valid > 0;
   cv::erode(valid, valid, cv::Mat(), {-1, -1}, 3);
-  cv::Mat p_masked, b_masked, a_masked;
-  predicted.copyTo(p_masked, valid);
-  img_b.copyTo(b_masked, valid);
-  img_a.copyTo(a_masked, valid);
-  EXPECT_GT(cv::countNonZero(valid), 0.6 * valid.total());
-  const double predicted_psnr = predict::psnr_db(p_masked, b_masked);
+  const int n = cv::countNonZero(valid);
+  EXPECT_GT(n, 0.6 * valid.total());
+  // PSNR over the pixels the prediction covers only.
+  auto masked_psnr = [&](const cv::Mat& x, const cv::Mat& y) {
+    const double mse = cv::norm(x, y, cv::NORM_L2SQR, valid) / (3.0 * n);
+    return 10.0 * std::log10(255.0 * 255.0 / std::max(mse, 1e-10));
+  };
+  const double predicted_psnr = masked_psnr(predicted, img_b);
   EXPECT_GT(predicted_psnr, 27.0);
-  EXPECT_GT(predicted_psnr, predict::psnr_db(a_masked, b_masked) + 8.0);
+  EXPECT_GT(predicted_psnr, masked_psnr(img_a, img_b) + 8.0);
 }
 
 TEST_F(SceneRenderTest, TranslationOverTheBenchIsPredictedBetterThanTheOldView) {

@@ -35,8 +35,10 @@ TEST(CameraDriver, ConvertsYuyvWithBt601LimitedRange) {
   EXPECT_EQ((*white)->image.pixels[0], 255);
   EXPECT_EQ((*white)->image.pixels[2], 255);
   auto black = cam.next(std::chrono::milliseconds(0));
+  ASSERT_TRUE(black && *black);
   EXPECT_EQ((*black)->image.pixels[1], 0);
   auto red = cam.next(std::chrono::milliseconds(0));
+  ASSERT_TRUE(red && *red);
   EXPECT_GT((*red)->image.pixels[0], 240);
   EXPECT_LT((*red)->image.pixels[1], 15);
   EXPECT_LT((*red)->image.pixels[2], 15);

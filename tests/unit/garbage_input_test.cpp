@@ -2,6 +2,7 @@
 // nothing moves because of it. Deterministic random inputs, bounded in count.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "core/link/codec.h"
@@ -23,24 +24,38 @@ fw::CanFrame random_frame(std::mt19937& rng) {
   return f;
 }
 
-TEST(GarbageInput, PuckDecodersRefuseOrDecodeButNeverMisbehave) {
+// What a decoder accepts must be exactly what the encoder writes for the decoded value:
+// anything else would mean some bytes were ignored or misread.
+TEST(GarbageInput, PuckDecodersAcceptOnlyWhatTheEncodersWrite) {
   std::mt19937 rng(11);
+  int sets = 0, positions = 0, torques = 0;
   for (int i = 0; i < 200000; ++i) {
-    const fw::CanFrame f = random_frame(rng);
-    auto s = fw::puck::decode_set(f);
-    if (!s) {
-      EXPECT_FALSE(s.error().empty());
+    fw::CanFrame f = random_frame(rng);
+    const auto a = fw::puck::decode_id(f);
+    ASSERT_TRUE(a);
+    if (auto s = fw::puck::decode_set(f); s && f.len == 6) {
+      ++sets;
+      fw::CanFrame g = fw::puck::encode_set(*a, s->property_id, s->value);
+      f.data[1] = 0;   // the reserved byte is not part of the value
+      g.data[6] = f.data[6], g.data[7] = f.data[7];
+      EXPECT_EQ(g, f);
     }
-    auto p = fw::puck::decode_position(f);
-    if (p) {
-      EXPECT_GE(*p, fw::puck::kPositionMin);
-      EXPECT_LE(*p, fw::puck::kPositionMax);
+    if (auto p = fw::puck::decode_position(f); p && f.len == 3) {
+      ++positions;
+      auto g = fw::puck::encode_position(*a, *p);
+      ASSERT_TRUE(g);
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(g->data[k], f.data[k]);
     }
-    auto t = fw::puck::decode_packed_torques(f);
-    if (t) {
-      for (int32_t v : t->torques) EXPECT_LE(std::abs(v), 8192);
+    if (auto t = fw::puck::decode_packed_torques(f)) {
+      ++torques;
+      if (std::find(t->torques.begin(), t->torques.end(), -8192) != t->torques.end()) continue;   // saturates
+      const fw::CanFrame g = fw::puck::encode_packed_torques(*a, t->property_id, t->torques);
+      for (int k = 0; k < 8; ++k) EXPECT_EQ(g.data[k], f.data[k]);
     }
   }
+  EXPECT_GT(sets, 5000);
+  EXPECT_GT(positions, 2000);
+  EXPECT_GT(torques, 10000);
 }
 
 TEST(GarbageInput, CandumpParserRefusesMutatedLines) {

@@ -58,20 +58,33 @@ TEST(SimChannel, DeliversAfterTheLatencyInOrderAndStamped) {
   EXPECT_EQ(second[0].command().sequence(), 2u);
 }
 
-TEST(SimChannel, JitterNeverReordersAndLossIsCounted) {
+TEST(SimChannel, JitterDelaysWithinItsBoundNeverReordersAndLossIsCounted) {
   SimClock clock;
   SimChannel ch(clock, {std::chrono::milliseconds(100), std::chrono::milliseconds(50), 0.3}, 42);
   const TimePoint start = clock.now();
-  for (int i = 1; i <= 1000; ++i) {
-    clock.advance_to(start + std::chrono::milliseconds(i));
-    ch.send(command(i, 0));
+  std::vector<msg::Envelope> got;
+  std::vector<Duration> ages;
+  uint64_t last_seq = 0;
+  int late = 0;
+  for (int ms = 1; ms <= 1400; ++ms) {
+    clock.advance_to(start + std::chrono::milliseconds(ms));
+    if (ms <= 1000) ch.send(command(ms, 0));
+    for (auto& e : ch.receive()) {
+      const Duration age = clock.now() - from_ns(e.send_time_ns());
+      // At least the latency; at most latency + jitter, except where an earlier, later-drawn
+      // message holds it back (in-order delivery).
+      EXPECT_GE(age, std::chrono::milliseconds(100));
+      EXPECT_LE(age, std::chrono::milliseconds(151));
+      if (age > std::chrono::milliseconds(110)) ++late;
+      EXPECT_GT(e.command().sequence(), last_seq);
+      last_seq = e.command().sequence();
+      got.push_back(std::move(e));
+    }
   }
-  clock.advance_to(start + std::chrono::seconds(2));
-  const auto got = ch.receive();
   EXPECT_EQ(got.size() + ch.counters().lost, 1000u);
   EXPECT_GT(ch.counters().lost, 200u);
   EXPECT_LT(ch.counters().lost, 400u);
-  for (size_t i = 1; i < got.size(); ++i) EXPECT_GT(got[i].command().sequence(), got[i - 1].command().sequence());
+  EXPECT_GT(late, 100);   // the jitter is there
 }
 
 TEST(SimLink, EndsAreCrossed) {

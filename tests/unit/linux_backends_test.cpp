@@ -1,6 +1,6 @@
-// The real Linux transports, as far as this kernel allows without vcan or uhid (those run
-// in the QEMU harness): clear errors for missing devices, and hidraw's read path on a FIFO,
-// which has the same one-write-one-read semantics as a hidraw node.
+// The real Linux transports, as far as this kernel allows without vcan or uhid (a QEMU
+// harness with those modules is its own issue): clear errors for missing devices, and
+// hidraw's read path on a FIFO, which has the same one-write-one-read semantics.
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
@@ -31,6 +31,10 @@ TEST(HidrawDevice, AMissingNodeIsNamed) {
 TEST(HidrawDevice, ReadsReportsWithATimeoutAndWrites) {
   const auto fifo = std::filesystem::temp_directory_path() / ("pd_hidraw_fifo_" + std::to_string(::getpid()));
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  struct Remove {
+    std::filesystem::path p;
+    ~Remove() { std::filesystem::remove(p); }
+  } remove_fifo{fifo};
   auto d = HidrawDevice::open(fifo.string());
   ASSERT_TRUE(d) << d.error();
   auto none = (*d)->read(std::chrono::milliseconds(20));
@@ -42,7 +46,6 @@ TEST(HidrawDevice, ReadsReportsWithATimeoutAndWrites) {
   ASSERT_TRUE(got && got->has_value());
   EXPECT_EQ(**got, report);
   d->reset();
-  std::filesystem::remove(fifo);
 }
 
 }  // namespace

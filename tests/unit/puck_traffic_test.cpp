@@ -9,6 +9,7 @@ namespace {
 std::string text(const char* candump) {
   auto l = parse_candump(candump);
   EXPECT_TRUE(l) << candump;
+  if (!l) return "";
   auto m = describe(l->frame);
   EXPECT_TRUE(m) << candump << ": " << (m ? "" : m.error());
   return m ? to_text(*m) : "";
@@ -26,6 +27,7 @@ TEST(PuckTraffic, DescribesEveryMessageKind) {
 
 TEST(PuckTraffic, JsonCarriesTheFields) {
   auto l = parse_candump("(0.000000) can0 001#880002000000");
+  ASSERT_TRUE(l);
   auto m = describe(l->frame);
   ASSERT_TRUE(m);
   EXPECT_EQ(to_json(*m), R"({"from":0,"to":1,"group":false,"kind":"set","property":"MODE","property_id":8,"value":2})");

@@ -110,6 +110,7 @@ TEST_F(WamDriverTest, WakesProbesAndActivatesOverTheWire) {
   }
   // The wake sequence: SET STAT=2 to each puck in turn, before anything else.
   const auto& log = arm.bus().log();
+  ASSERT_GE(log.size(), 6u);
   for (int i = 0; i < 6; ++i) {
     EXPECT_EQ(log[i].id, uint32_t(i + 1));
     EXPECT_EQ(log[i].data[0], 0x85);

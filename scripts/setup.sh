@@ -38,7 +38,7 @@ case "${1:-}" in
   sim)
     install_deps
     build
-    build/bin/pd-sim --out pd-sim-out
+    build/bin/pd-sim   # its defaults: the standard 10 s run, output in pd-sim-out/
     ;;
   test)
     install_deps

@@ -1,9 +1,10 @@
 #include "core/predict/plane_warp.h"
 
-#include <fmt/format.h>
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace pd::predict {
@@ -44,8 +45,8 @@ std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::
   constexpr double kOutside = -1.0e5;
   const double h00 = H(0, 0), h01 = H(0, 1), h02 = H(0, 2), h10 = H(1, 0), h11 = H(1, 1), h12 = H(1, 2),
                h20 = H(2, 0), h21 = H(2, 1), h22 = H(2, 2);
-  // Branch-free, so the loop vectorizes; rays that miss the plane in front of the source
-  // (w <= 0), and anything not finite, are marked outside afterwards.
+  // Branch-free, so the loop can vectorize: rays that miss the plane in front of the source
+  // (w <= 0), and anything not finite, are marked outside by a select, not a branch.
   const size_t n = grid_u_.size();
   const double* gu = grid_u_.data();
   const double* gv = grid_v_.data();
@@ -72,14 +73,12 @@ std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::
   for (int r = 0; r < grid_h_; ++r) {
     float* ux = &up_x_[static_cast<size_t>(r) * dst_.width];
     float* uy = &up_y_[static_cast<size_t>(r) * dst_.width];
-    const size_t row = static_cast<size_t>(r) * grid_w_;
-    auto node = [&](const std::vector<double>& g, int col) {
-      return static_cast<float>(g[row + col]);
-    };
+    const double* nx = &grid_x_[static_cast<size_t>(r) * grid_w_];
+    const double* ny = &grid_y_[static_cast<size_t>(r) * grid_w_];
     for (int x0 = 0, c0 = 0; x0 < dst_.width; x0 += step_, ++c0) {
       const int c1 = std::min(c0 + 1, grid_w_ - 1);
-      const float ax = node(grid_x_, c0), ay = node(grid_y_, c0);
-      const float dx = (node(grid_x_, c1) - ax) * inv_step, dy = (node(grid_y_, c1) - ay) * inv_step;
+      const float ax = static_cast<float>(nx[c0]), ay = static_cast<float>(ny[c0]);
+      const float dx = (static_cast<float>(nx[c1]) - ax) * inv_step, dy = (static_cast<float>(ny[c1]) - ay) * inv_step;
       const int n = std::min(step_, dst_.width - x0);
       for (int k = 0; k < n; ++k) {
         ux[x0 + k] = ax + dx * static_cast<float>(k);

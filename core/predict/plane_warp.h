@@ -18,6 +18,7 @@ namespace pd::predict {
 // those of the source camera, for points on `plane`.
 Eigen::Matrix3d plane_homography(const geo::Pose& T_world_src, const geo::Pose& T_world_dst, const Plane& plane);
 
+// One warp at a time per object (it keeps its working buffers); it runs its bands in parallel.
 class PlaneWarp {
  public:
   // The output view's intrinsics; the exact map is computed every `grid_step` pixels and
@@ -31,8 +32,9 @@ class PlaneWarp {
                                         const Eigen::Matrix3d& H, cv::Mat& out);
 
   // Convenience: the whole prediction from poses and a plane.
-  std::expected<void, std::string> warp(const cv::Mat& src, const geo::CameraIntrinsics& src_camera, const geo::Pose& T_world_src,
-            const geo::Pose& T_world_dst, const Plane& plane, cv::Mat& out);
+  std::expected<void, std::string> warp(const cv::Mat& src, const geo::CameraIntrinsics& src_camera,
+                                        const geo::Pose& T_world_src, const geo::Pose& T_world_dst, const Plane& plane,
+                                        cv::Mat& out);
 
   const geo::CameraIntrinsics& destination() const { return dst_; }
 

@@ -168,6 +168,15 @@ TEST_F(WamDriverTest, RejectsBadCommandsWithoutMoving) {
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(arm.q()[i], before[i], 1e-4);
 }
 
+// Configures a WAM driver against simulated pucks built from `spec`; the error it gives.
+std::string configure_error(const mocks::SimArmSpec& spec) {
+  SimClock clock;
+  mocks::SimArm arm(spec);
+  drivers::WamDriver wam(arm.bus(), clock, drivers::WamConfig::wam4());
+  auto r = wam.configure();
+  return r ? std::string("configured") : r.error();
+}
+
 TEST(WamDriverFaults, APuckThatStaysAsleepFaultsConfigureAndSendsNoTorque) {
   SimClock clock;
   auto spec = mocks::SimArmSpec::wam4();
@@ -184,25 +193,15 @@ TEST(WamDriverFaults, APuckThatStaysAsleepFaultsConfigureAndSendsNoTorque) {
 }
 
 TEST(WamDriverFaults, OldFirmwareIsRefusedByName) {
-  SimClock clock;
   auto spec = mocks::SimArmSpec::wam4();
   spec.pucks[1].firmware = 150;
-  mocks::SimArm arm(spec);
-  drivers::WamDriver wam(arm.bus(), clock, drivers::WamConfig::wam4());
-  auto r = wam.configure();
-  ASSERT_FALSE(r);
-  EXPECT_NE(r.error().find("puck 2: firmware VERS 150"), std::string::npos);
+  EXPECT_NE(configure_error(spec).find("puck 2: firmware VERS 150"), std::string::npos);
 }
 
 TEST(WamDriverFaults, TwoPucksOnOneTorqueSlotAreRefused) {
-  SimClock clock;
   auto spec = mocks::SimArmSpec::wam4();
   spec.pucks[1].pidx = 1;   // puck 2 claims puck 1's slot
-  mocks::SimArm arm(spec);
-  drivers::WamDriver wam(arm.bus(), clock, drivers::WamConfig::wam4());
-  auto r = wam.configure();
-  ASSERT_FALSE(r);
-  EXPECT_NE(r.error().find("pucks 1 and 2 both have PIDX 1"), std::string::npos);
+  EXPECT_NE(configure_error(spec).find("pucks 1 and 2 both have PIDX 1"), std::string::npos);
 }
 
 TEST(WamDriverFaults, ABadConfigIsRefusedBeforeAnyFrameIsSent) {

@@ -3,6 +3,9 @@ add_library(pd_firmware_iface STATIC
   puck_protocol.cpp
   puck_properties.cpp
   phantom_hid_report.cpp
+  hid_descriptor.cpp
+  spacemouse_hid.cpp
+  hid_recording.cpp
   candump.cpp
   can_error.cpp
   safety_pendant.cpp

@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include "firmware_iface/hid_descriptor.h"
+
 namespace pd::fw::phantom {
 namespace {
 
@@ -19,7 +21,38 @@ uint32_t get_u32(const uint8_t* p) {
   return p[0] | (uint32_t{p[1]} << 8) | (uint32_t{p[2]} << 16) | (uint32_t{p[3]} << 24);
 }
 
+std::vector<uint8_t> make_descriptor() {
+  using namespace hid;
+  DescriptorWriter w;
+  w.usage_page(kUsagePage).usage(kUsageBridge).collection(CollectionType::application);
+  w.report_id(kInputReportId);
+  w.usage(kUsageSequence).logical_min(0).logical_max(0xFFFF).report_size(16).report_count(1).input(flag::kDataVarAbs);
+  w.usage_min(kUsageStatusFirst).usage_max(kUsageStatusFirst + kStatusBits - 1);
+  w.logical_min(0).logical_max(1).report_size(1).report_count(kStatusBits).input(flag::kDataVarAbs);
+  w.report_count(8 - kStatusBits).input(flag::kConstPadding);
+  w.usage_page(page::kButton).usage_min(1).usage_max(kButtonCount);
+  w.report_count(kButtonCount).input(flag::kDataVarAbs);
+  w.report_count(8 - kButtonCount).input(flag::kConstPadding);
+  w.usage_page(kUsagePage).usage_min(kUsageEncoderFirst).usage_max(kUsageEncoderFirst + kJointCount - 1);
+  w.logical_min(INT32_MIN).logical_max(INT32_MAX).report_size(32).report_count(kJointCount).input(flag::kDataVarAbs);
+  w.report_id(kOutputReportId);
+  // Force in mN: the SI-linear force unit is the dyne (g cm s^-2); 1 mN = 10^2 dyn.
+  w.push().unit(unit::kNewtonInSiLinear).unit_exponent(2);
+  w.usage_min(kUsageForceFirst).usage_max(kUsageForceFirst + 2);
+  w.logical_min(-kMaxForceMilliNewton).logical_max(kMaxForceMilliNewton).report_size(16).report_count(3);
+  w.output(flag::kDataVarAbs).pop();
+  w.usage(kUsageMotorsEnable).logical_min(0).logical_max(1).report_size(1).report_count(1).output(flag::kDataVarAbs);
+  w.report_count(7).output(flag::kConstPadding);
+  w.end_collection();
+  return w.bytes();
+}
+
 }  // namespace
+
+const std::vector<uint8_t>& report_descriptor() {
+  static const std::vector<uint8_t> d = make_descriptor();
+  return d;
+}
 
 std::array<uint8_t, kInputReportSize> encode_input(const InputReport& r) {
   std::array<uint8_t, kInputReportSize> b{};

@@ -14,11 +14,14 @@
 //   bytes 1-6   three int16 little-endian joint forces/torques in milli-units (mN at the tip
 //               per actuated axis), clamped by the bridge to +-kMaxForceMilliNewton
 //   byte 7      flags: bit 0 motors enabled
+// report_descriptor() declares exactly this layout (vendor page 0xFF00, usages below); a test
+// parses it and checks every field against encode_input/encode_output.
 #include <array>
 #include <cstdint>
 #include <expected>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace pd::fw::phantom {
 
@@ -45,6 +48,20 @@ constexpr uint8_t kInkwell = 0x04;   // stylus is in the inkwell
 constexpr double kActuatedCountsPerRad = 8000.0;
 constexpr double kGimbalCountsPerRad = 4096.0 / (2.0 * 3.14159265358979323846);
 constexpr int kMaxForceMilliNewton = 3300;
+
+// Usages on the bridge's vendor page.
+constexpr uint16_t kUsagePage = 0xFF00;
+constexpr uint16_t kUsageBridge = 0x01;          // the application collection
+constexpr uint16_t kUsageSequence = 0x10;
+constexpr uint16_t kUsageStatusFirst = 0x20;     // 0x20 + bit number of kStatus*
+constexpr uint16_t kUsageEncoderFirst = 0x30;    // 0x30 + joint index (0-5)
+constexpr uint16_t kUsageForceFirst = 0x40;      // 0x40 + axis (0-2)
+constexpr uint16_t kUsageMotorsEnable = 0x50;
+constexpr int kStatusBits = 4;
+constexpr int kButtonCount = 3;                  // Button page 1-3: front, rear, inkwell
+
+// The HID report descriptor the bridge serves (USB HID 1.11 items).
+const std::vector<uint8_t>& report_descriptor();
 
 struct InputReport {
   uint16_t sequence = 0;

@@ -7,7 +7,10 @@ add_library(pd_drivers STATIC
   wam/setpoint_limiter.cpp
   wam/arm_loop.cpp
   wam/wam_driver.cpp
-  phantom/phantom_driver.cpp)
+  hid/hid_connection.cpp
+  phantom/phantom_kinematics.cpp
+  phantom/phantom_driver.cpp
+  hid6dof/hid6dof_driver.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(pd_drivers PUBLIC pd_firmware_iface Eigen3::Eigen Threads::Threads)
 
@@ -15,5 +18,7 @@ target_link_libraries(pd_drivers PUBLIC pd_firmware_iface Eigen3::Eigen Threads:
 # core cannot reach a backend even by accident.
 add_library(pd_linux_backends STATIC
   can/socketcan_bus.cpp
-  hid/hidraw_device.cpp)
-target_link_libraries(pd_linux_backends PUBLIC pd_drivers)
+  hid/hidapi_backend.cpp)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
+target_link_libraries(pd_linux_backends PUBLIC pd_drivers PRIVATE PkgConfig::HIDAPI)

@@ -13,6 +13,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-19 libclang-rt-19-dev
   libcgal-dev
+  libhidapi-dev
   qemu-system-x86 busybox-static kmod cpio iproute2
 )
 

@@ -10,7 +10,8 @@ endfunction()
 
 set(PD_TEST_LIBS pd_firmware_iface)
 pd_test(firmware_iface_test unit/puck_protocol_test.cpp unit/phantom_hid_report_test.cpp unit/candump_test.cpp
-  unit/puck_traffic_test.cpp unit/safety_pendant_test.cpp unit/can_error_test.cpp)
+  unit/puck_traffic_test.cpp unit/safety_pendant_test.cpp unit/can_error_test.cpp
+  unit/hid_descriptor_test.cpp unit/hid_recording_test.cpp)
 
 set(PD_TEST_LIBS pd_geometry pd_teleop pd_link)
 pd_test(core_test unit/geometry_test.cpp unit/teleop_test.cpp unit/link_test.cpp)
@@ -26,7 +27,8 @@ set(PD_TEST_LIBS pd_predict)
 pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp)
 
 set(PD_TEST_LIBS pd_mocks pd_drivers)
-pd_test(drivers_mocks_test unit/wam_driver_test.cpp unit/wam_model_test.cpp unit/phantom_driver_test.cpp unit/camera_driver_test.cpp)
+pd_test(drivers_mocks_test unit/wam_driver_test.cpp unit/wam_model_test.cpp unit/phantom_driver_test.cpp unit/camera_driver_test.cpp
+  unit/phantom_kinematics_test.cpp unit/hid6dof_driver_test.cpp unit/hid_connection_test.cpp)
 
 set(PD_TEST_LIBS pd_mocks pd_drivers)
 pd_test(wam_rig_test integration/wam_rig_test.cpp)
@@ -42,6 +44,7 @@ pd_test(render_test integration/scene_render_test.cpp)
 
 set(PD_TEST_LIBS pd_site pd_mocks)
 pd_test(remote_site_test integration/remote_site_test.cpp)
+pd_test(master_hid_test integration/master_hid_test.cpp)
 
 set(PD_TEST_LIBS pd_sim)
 pd_test(pd_sim_test integration/pd_sim_test.cpp unit/rig_config_test.cpp)

@@ -138,8 +138,8 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   teleop::TeleopConfig teleop_config;
   teleop_config.translation_scale = o.rig.teleop_translation_scale;
   teleop_config.rotation_scale = o.rig.teleop_rotation_scale;
-  const geo::PhantomJoints inkwell{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  const geo::PhantomJoints hand_home{0.0, 0.25, 0.45, 0.0, 0.0, 0.0};
+  const drivers::PhantomJoints inkwell{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  const drivers::PhantomJoints hand_home{0.0, 0.25, 0.45, 0.0, 0.0, 0.0};
   ScriptedOperator human(StandardMotion::make(scene, home), teleop_config, home, start, inkwell, hand_home);
   const std::array<int32_t, 6> encoder_zero{
       static_cast<int32_t>(o.seed * 7919 % 20000) - 10000, 1234, -4321, 321, -123, 77};

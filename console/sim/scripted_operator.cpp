@@ -5,10 +5,10 @@
 namespace pd::sim {
 
 ScriptedOperator::ScriptedOperator(StandardMotion motion, teleop::TeleopConfig teleop, const geo::Pose& home_camera,
-                                   TimePoint start, geo::PhantomJoints inkwell, geo::PhantomJoints hand_home)
+                                   TimePoint start, drivers::PhantomJoints inkwell, drivers::PhantomJoints hand_home)
     : motion_(std::move(motion)), inverse_(teleop, home_camera), start_(start), inkwell_(inkwell), home_(hand_home),
       last_(hand_home) {
-  inverse_.anchor(geo::phantom_fk(hand_home), home_camera);
+  inverse_.anchor(drivers::phantom_fk(hand_home), home_camera);
 }
 
 geo::Pose ScriptedOperator::intended(TimePoint t) const {
@@ -30,7 +30,7 @@ mocks::HandSample ScriptedOperator::hand(TimePoint t) {
     h.button1 = true;
     return h;
   }
-  if (auto q = geo::phantom_ik(inverse_.stylus_for(intended(t)))) last_ = *q;
+  if (auto q = drivers::phantom_ik(inverse_.stylus_for(intended(t)))) last_ = *q;
   else ++unreachable_;   // the hand stays where it was: the master's workspace ends there
   h.joints = last_;
   return h;

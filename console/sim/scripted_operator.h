@@ -3,7 +3,7 @@
 // lifts it to a comfortable pose with the clutch held, releases the clutch, then moves the
 // stylus so that the teleop mapping commands the standard motion.
 #include "console/sim/standard_motion.h"
-#include "core/geometry/phantom_kinematics.h"
+#include "drivers/phantom/phantom_kinematics.h"
 #include "core/teleop/teleop_mapping.h"
 #include "mocks/phantom/sim_phantom_bridge.h"
 
@@ -15,7 +15,7 @@ class ScriptedOperator {
   static constexpr double kClutchUntil = 0.5;     // s: lifting the stylus out with the clutch held
 
   ScriptedOperator(StandardMotion motion, teleop::TeleopConfig teleop, const geo::Pose& home_camera, TimePoint start,
-                   geo::PhantomJoints inkwell, geo::PhantomJoints hand_home);
+                   drivers::PhantomJoints inkwell, drivers::PhantomJoints hand_home);
   mocks::HandSample hand(TimePoint t);
   // The camera pose the operator intends at t (the script).
   geo::Pose intended(TimePoint t) const;
@@ -25,7 +25,7 @@ class ScriptedOperator {
   StandardMotion motion_;
   teleop::TeleopMapping inverse_;
   TimePoint start_;
-  geo::PhantomJoints inkwell_, home_, last_;
+  drivers::PhantomJoints inkwell_, home_, last_;
   uint64_t unreachable_ = 0;
 };
 

@@ -1,5 +1,6 @@
 #include "core/site/operator_site.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -14,21 +15,46 @@ OperatorSite::OperatorSite(Clock& clock, drivers::MasterDevice& master, link::Tr
     : clock_(clock), master_(master), link_(link), teleop_(teleop, initial_camera) {}
 
 void OperatorSite::master_tick() {
+  const TimePoint now = clock_.now();
   for (int i = 0; i < 16; ++i) {   // bounded: never spin on a device that floods
     auto s = master_.read(std::chrono::milliseconds(0));
     if (!s) {
+      // A bad report or the device gone: hold the camera until good samples come again.
       ++counters_.master_errors;
       last_error_ = s.error();
+      clutched_ = true;
+      rate_.setZero();
       continue;
     }
-    if (!*s) return;
+    if (!*s) break;
+    const drivers::MasterState& m = **s;
     ++counters_.master_samples;
+    if (m.epoch != epoch_) {
+      // A new connection: the hand may have moved while the device was away. Re-anchoring
+      // on this sample makes the camera continue from where it is, without a jump.
+      if (epoch_ != 0) ++counters_.master_reconnects;
+      epoch_ = m.epoch;
+      teleop_.disengage();
+    }
     // Until the master is homed its angles mean nothing, and a faulted encoder's counts
     // neither: keep it clutched.
-    clutched_ = (*s)->button1 || !(*s)->homed || (*s)->in_inkwell || (*s)->device_fault;
-    teleop_.update(geo::phantom_fk((*s)->joints), clutched_);
-    last_master_time_ = (*s)->time;
+    clutched_ = m.clutch || !m.homed || m.in_inkwell || m.device_fault;
+    if (m.control == drivers::MasterControl::position) {
+      teleop_.update(geo::Pose(m.stylus), clutched_);
+    } else {
+      rate_ = m.rate;
+      rate_time_ = m.time;
+    }
+    last_master_time_ = m.time;
   }
+  if (master_.control() == drivers::MasterControl::rate) {
+    // Rate masters report only when something changes; a deflection that is not refreshed
+    // (a stalled or unplugged device) must not keep the camera moving.
+    const bool stale = now - rate_time_ > kRateStaleAfter;
+    const double dt = last_tick_ ? std::min(seconds(now - *last_tick_), 0.05) : 0.0;
+    teleop_.update_rate(stale ? Eigen::Matrix<double, 6, 1>::Zero() : rate_, clutched_, dt);
+  }
+  last_tick_ = now;
 }
 
 void OperatorSite::send_command() {

@@ -3,7 +3,6 @@
 // keeps the newest frame from the remote site for the predictor.
 #include <optional>
 
-#include "core/geometry/phantom_kinematics.h"
 #include "core/link/transport.h"
 #include "core/predict/predictor.h"
 #include "core/teleop/teleop_mapping.h"
@@ -14,7 +13,8 @@ namespace pd::site {
 
 struct OperatorCounters {
   uint64_t master_samples = 0;
-  uint64_t master_errors = 0;
+  uint64_t master_errors = 0;      // bad reports and disconnections
+  uint64_t master_reconnects = 0;
   uint64_t commands_sent = 0;
   uint64_t frames_received = 0;
   uint64_t frames_rejected = 0;   // wrong size or encoding
@@ -25,6 +25,8 @@ class OperatorSite {
  public:
   OperatorSite(Clock& clock, drivers::MasterDevice& master, link::Transport& link, teleop::TeleopConfig teleop,
                const geo::Pose& initial_camera);
+  // A rate master's last deflection counts this long without a fresh report.
+  static constexpr Duration kRateStaleAfter = std::chrono::milliseconds(250);
   // Reads every master report that is due; call at the master's rate.
   void master_tick();
   void send_command();
@@ -45,6 +47,10 @@ class OperatorSite {
   bool clutched_ = true;
   uint64_t sequence_ = 0;
   TimePoint last_master_time_{};
+  uint32_t epoch_ = 0;
+  Eigen::Matrix<double, 6, 1> rate_ = Eigen::Matrix<double, 6, 1>::Zero();
+  TimePoint rate_time_{};
+  std::optional<TimePoint> last_tick_;
   std::optional<predict::ReceivedFrame> newest_;
   OperatorCounters counters_;
   std::string last_error_;

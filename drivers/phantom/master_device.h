@@ -1,6 +1,7 @@
 #pragma once
-// What the core sees of the operator's master: joint angles, buttons, force output.
-// Kinematics (joint angles to stylus pose) live in core/geometry.
+// What the core sees of the operator's master, whatever the device: a position master (the
+// Phantom: the stylus pose) or a rate master (a SpaceMouse or any 6-DOF HID controller: a
+// deflection per axis), its buttons and clutch, and whether the device is there.
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -8,19 +9,32 @@
 #include <optional>
 #include <string>
 
+#include <Eigen/Geometry>
+
 #include "drivers/clock.h"
 
 namespace pd::drivers {
 
+enum class MasterControl : uint8_t { position, rate };
+
 struct MasterState {
   TimePoint time{};
-  uint16_t sequence = 0;
-  std::array<double, 6> joints{};   // rad: 3 actuated, 3 gimbal
-  bool button1 = false;             // clutch
+  uint32_t sequence = 0;            // the device's counter where it has one
+  MasterControl control = MasterControl::position;
+  // Position masters: the stylus in the master's base frame (x right, y up, z toward the operator).
+  Eigen::Isometry3d stylus = Eigen::Isometry3d::Identity();
+  // Rate masters: deflection in [-1, 1] after the dead-band, as (vx vy vz wx wy wz) in the
+  // same master frame.
+  Eigen::Matrix<double, 6, 1> rate = Eigen::Matrix<double, 6, 1>::Zero();
+  std::array<double, 6> joints{};   // rad (Phantom: 3 actuated, 3 gimbal)
+  uint32_t buttons = 0;             // bit k: button k+1 held
+  bool button1 = false;
   bool button2 = false;
+  bool clutch = false;              // the clutch button is held
   bool in_inkwell = false;
-  bool homed = false;               // this driver has measured the encoder zeros
-  bool device_fault = false;        // the bridge reports an encoder fault or overheating
+  bool homed = false;               // joint zeros known (rate masters: always)
+  bool device_fault = false;        // the device reports a fault
+  uint32_t epoch = 0;               // the connection this came over: changes on reconnect
 };
 
 struct MasterCounters {
@@ -28,18 +42,23 @@ struct MasterCounters {
   uint64_t bad_reports = 0;      // failed to decode: counted and dropped
   uint64_t sequence_gaps = 0;    // reports lost between two received ones
   uint64_t out_of_order = 0;     // a repeated or older sequence number
-  uint64_t device_faults = 0;    // reports flagged with an encoder fault or overheating
-  uint64_t read_errors = 0;
+  uint64_t device_faults = 0;    // reports flagged with a device fault
+  uint64_t read_errors = 0;      // transport errors (each disconnection is one)
+  uint64_t reconnects = 0;       // the device came back after a disconnection
+  uint64_t homing_lost = 0;      // came back not homed (power cycled): zeros dropped
 };
 
 class MasterDevice {
  public:
   virtual ~MasterDevice() = default;
-  // The next report, decoded; empty when none came within the timeout.
+  // The next report, decoded; empty when none came within the timeout. An error means the
+  // report was bad or the device went away (the next reads say nothing until it returns).
   virtual std::expected<std::optional<MasterState>, std::string> read(std::chrono::milliseconds timeout) = 0;
-  // Force at the tip per actuated axis (N); clamped to the device limit.
+  // Force at the tip per actuated axis (N), clamped to the device limit; devices without
+  // force output accept only zero force with motors disabled.
   virtual std::expected<void, std::string> set_force(const std::array<double, 3>& newtons, bool enable) = 0;
   virtual MasterCounters counters() const = 0;
+  virtual MasterControl control() const = 0;
 };
 
 }  // namespace pd::drivers

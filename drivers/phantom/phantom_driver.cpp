@@ -11,11 +11,22 @@ namespace pd::drivers {
 
 namespace ph = fw::phantom;
 
+const char* phantom_state_name(PhantomState s) {
+  switch (s) {
+    case PhantomState::waiting: return "waiting";
+    case PhantomState::unhomed: return "unhomed";
+    case PhantomState::ready: return "ready";
+    case PhantomState::fault: return "fault";
+  }
+  return "?";
+}
+
 std::expected<std::optional<MasterState>, std::string> PhantomDriver::read(std::chrono::milliseconds timeout) {
   auto bytes = device_.read(timeout);
   if (!bytes) {
     ++counters_.read_errors;
-    return std::unexpected(fmt::format("{}: {}", device_.name(), bytes.error()));
+    state_ = PhantomState::waiting;
+    return std::unexpected(bytes.error());
   }
   if (!*bytes) return std::optional<MasterState>{};
   auto report = ph::decode_input(**bytes);
@@ -24,6 +35,17 @@ std::expected<std::optional<MasterState>, std::string> PhantomDriver::read(std::
     return std::unexpected(fmt::format("{}: {}", device_.name(), report.error()));
   }
   ++counters_.reports;
+  if (device_.epoch() != epoch_) {
+    // A new connection: its sequence is not a continuation of the old one's, and a bridge
+    // that lost power has new encoder zeros (it says so by clearing its homed bit).
+    if (epoch_ != 0) ++counters_.reconnects;
+    epoch_ = device_.epoch();
+    last_sequence_.reset();
+    if (homed_ && !(report->status & ph::kStatusHomed)) {
+      homed_ = false;
+      ++counters_.homing_lost;
+    }
+  }
   if (last_sequence_) {
     // Modulo 2^16: a forward step of up to half the range is loss, more is a repeat or reorder.
     const uint16_t step = static_cast<uint16_t>(report->sequence - *last_sequence_);
@@ -37,7 +59,10 @@ std::expected<std::optional<MasterState>, std::string> PhantomDriver::read(std::
   s.sequence = report->sequence;
   s.device_fault = report->status & (ph::kStatusEncoderFault | ph::kStatusOverheat);
   if (s.device_fault) ++counters_.device_faults;
+  s.epoch = epoch_;
+  s.buttons = report->buttons & (ph::kButton1 | ph::kButton2);
   s.button1 = report->buttons & ph::kButton1;
+  s.clutch = s.button1;
   s.button2 = report->buttons & ph::kButton2;
   s.in_inkwell = report->buttons & ph::kInkwell;
   // Resting in the inkwell puts the stylus at a known pose: that is the homing. Counts from a
@@ -56,6 +81,8 @@ std::expected<std::optional<MasterState>, std::string> PhantomDriver::read(std::
     const double cpr = j < 3 ? ph::kActuatedCountsPerRad : ph::kGimbalCountsPerRad;
     s.joints[j] = static_cast<double>(static_cast<int64_t>(report->counts[j]) - calibration_.zero_counts[j]) / cpr;
   }
+  s.stylus = phantom_fk(s.joints, calibration_.geometry);
+  state_ = s.device_fault ? PhantomState::fault : homed_ ? PhantomState::ready : PhantomState::unhomed;
   return std::optional<MasterState>{s};
 }
 

@@ -1,27 +1,39 @@
-#include "core/geometry/phantom_kinematics.h"
+#include "drivers/phantom/phantom_kinematics.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
-namespace pd::geo {
+namespace pd::drivers {
 namespace {
 
+Eigen::Matrix3d rot(double a, const Eigen::Vector3d& axis) { return Eigen::AngleAxisd(a, axis).toRotationMatrix(); }
+
 // Orientation of the forearm's end, where the gimbal is mounted.
-Mat3 arm_rotation(const PhantomJoints& q) { return rot_y(q[0]) * rot_x(-q[2]); }
+Eigen::Matrix3d arm_rotation(const PhantomJoints& q) {
+  return rot(q[0], Eigen::Vector3d::UnitY()) * rot(-q[2], Eigen::Vector3d::UnitX());
+}
+
+// The gimbal: R = Ry(a) Rx(b) Rz(c).
+Eigen::Matrix3d gimbal_rotation(double a, double b, double c) {
+  return rot(a, Eigen::Vector3d::UnitY()) * rot(b, Eigen::Vector3d::UnitX()) * rot(c, Eigen::Vector3d::UnitZ());
+}
 
 }  // namespace
 
-Pose phantom_fk(const PhantomJoints& q, const PhantomGeometry& g) {
+Eigen::Isometry3d phantom_fk(const PhantomJoints& q, const PhantomGeometry& g) {
   // The shoulder angle q1 lifts the upper arm; the elbow angle q2 is measured from the
   // vertical (as on the Omni, whose second actuator drives the forearm through a linkage).
   const double r = g.upper_arm * std::cos(q[1]) + g.forearm * std::sin(q[2]);
   const double h = g.upper_arm * std::sin(q[1]) - g.forearm * std::cos(q[2]);
-  const Vec3 p(r * std::sin(q[0]), h, r * std::cos(q[0]));
-  return make_pose(arm_rotation(q) * from_euler_yxz({q[3], q[4], q[5]}), p);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = arm_rotation(q) * gimbal_rotation(q[3], q[4], q[5]);
+  T.translation() = Eigen::Vector3d(r * std::sin(q[0]), h, r * std::cos(q[0]));
+  return T;
 }
 
-std::optional<PhantomJoints> phantom_ik(const Pose& stylus, const PhantomGeometry& g) {
-  const Vec3 p = stylus.translation();
+std::optional<PhantomJoints> phantom_ik(const Eigen::Isometry3d& stylus, const PhantomGeometry& g) {
+  const Eigen::Vector3d p = stylus.translation();
   PhantomJoints q{};
   q[0] = std::atan2(p.x(), p.z());
   const double r = std::hypot(p.x(), p.z());
@@ -35,11 +47,11 @@ std::optional<PhantomJoints> phantom_ik(const Pose& stylus, const PhantomGeometr
   const double a = std::atan2(h, r) - std::atan2(l2 * std::sin(ba), l1 + l2 * std::cos(ba));
   q[1] = a;
   q[2] = a + ba + std::numbers::pi / 2.0;
-  const Vec3 gimbal = euler_yxz(arm_rotation(q).transpose() * stylus.linear());
-  q[3] = gimbal[0];
-  q[4] = gimbal[1];
-  q[5] = gimbal[2];
+  const Eigen::Matrix3d R = arm_rotation(q).transpose() * stylus.linear();
+  q[4] = std::asin(std::clamp(-R(1, 2), -1.0, 1.0));
+  q[3] = std::atan2(R(0, 2), R(2, 2));
+  q[5] = std::atan2(R(1, 0), R(1, 1));
   return q;
 }
 
-}  // namespace pd::geo
+}  // namespace pd::drivers

@@ -6,10 +6,12 @@
 #include <random>
 
 #include "core/link/codec.h"
+#include "drivers/hid6dof/hid6dof_driver.h"
 #include "drivers/phantom/phantom_driver.h"
 #include "drivers/wam/wam_driver.h"
 #include "firmware_iface/candump.h"
 #include "firmware_iface/phantom_hid_report.h"
+#include "firmware_iface/spacemouse_hid.h"
 #include "firmware_iface/puck_protocol.h"
 #include "mocks/wam/sim_arm.h"
 
@@ -137,7 +139,9 @@ class RandomHid final : public drivers::HidDevice {
     return std::optional<std::vector<uint8_t>>{r};
   }
   std::expected<void, std::string> write(std::span<const uint8_t>) override { return {}; }
+  std::expected<std::vector<uint8_t>, std::string> report_descriptor() override { return descriptor; }
   std::string name() const override { return "random"; }
+  std::vector<uint8_t> descriptor = fw::phantom::report_descriptor();
 
  private:
   std::mt19937 rng_{14};
@@ -152,6 +156,24 @@ TEST(GarbageInput, ThePhantomDriverCountsBadReports) {
     if (!driver.read(std::chrono::milliseconds(0))) ++errors;
   EXPECT_EQ(static_cast<uint64_t>(errors), driver.counters().bad_reports);
   EXPECT_EQ(driver.counters().bad_reports + driver.counters().reports, 20000u);
+}
+
+TEST(GarbageInput, TheSixDofDriverCountsBadReports) {
+  SimClock clock;
+  RandomHid hid;
+  const auto d = fw::spacemouse::split_report_descriptor();
+  hid.descriptor.assign(d.begin(), d.end());
+  auto driver = drivers::Hid6DofDriver::create(hid, clock, drivers::Hid6DofConfig::for_3dconnexion());
+  ASSERT_TRUE(driver) << driver.error();
+  int errors = 0;
+  for (int i = 0; i < 20000; ++i) {
+    auto s = (*driver)->read(std::chrono::milliseconds(0));
+    if (!s) ++errors;
+    else if (*s) for (int k = 0; k < 6; ++k) ASSERT_LE(std::abs((**s).rate[k]), 1.0);
+  }
+  EXPECT_EQ(static_cast<uint64_t>(errors), (*driver)->counters().bad_reports);
+  EXPECT_EQ((*driver)->counters().bad_reports + (*driver)->counters().reports, 20000u);
+  EXPECT_GT((*driver)->counters().bad_reports, 10000u);
 }
 
 TEST(GarbageInput, LinkBytesThatAreNotAnEnvelopeAreRefused) {

@@ -4,7 +4,6 @@
 
 #include "core/geometry/arm_kinematics.h"
 #include "core/geometry/camera_model.h"
-#include "core/geometry/phantom_kinematics.h"
 #include "core/geometry/pose.h"
 
 namespace pd::geo {
@@ -66,30 +65,6 @@ TEST(Pose, InterpolateHitsBothEnds) {
   EXPECT_TRUE(interpolate(a, b, 0.0).isApprox(a));
   EXPECT_TRUE(interpolate(a, b, 1.0).isApprox(b));
   EXPECT_NEAR(rotation_angle(interpolate(a, b, 0.5).linear(), a.linear()), 0.25, 1e-9);
-}
-
-TEST(PhantomKinematics, KnownConfigurations) {
-  const PhantomGeometry g;
-  // All joints at zero: upper arm horizontal forward, forearm hanging down.
-  const Pose zero = phantom_fk({0, 0, 0, 0, 0, 0});
-  EXPECT_TRUE(zero.translation().isApprox(Vec3(0, -g.forearm, g.upper_arm)));
-  EXPECT_TRUE(zero.linear().isApprox(Mat3::Identity()));
-  // Base yaw of 90 degrees swings the tip onto +x.
-  const Pose yawed = phantom_fk({std::numbers::pi / 2, 0, 0, 0, 0, 0});
-  EXPECT_LT((yawed.translation() - Vec3(g.upper_arm, -g.forearm, 0)).norm(), 1e-12);
-  // Elbow at 90 degrees: forearm forward too, tip at the full reach.
-  const Pose stretched = phantom_fk({0, 0, std::numbers::pi / 2, 0, 0, 0});
-  EXPECT_LT((stretched.translation() - Vec3(0, 0, g.upper_arm + g.forearm)).norm(), 1e-12);
-}
-
-TEST(PhantomKinematics, InverseRecoversTheJoints) {
-  for (const PhantomJoints q : {PhantomJoints{0.0, 0.25, 0.45, 0.0, 0.0, 0.0}, PhantomJoints{0.4, 0.1, 0.8, 0.3, -0.2, 0.5},
-                                PhantomJoints{-0.6, 0.5, 0.3, -0.4, 0.3, -1.0}}) {
-    auto back = phantom_ik(phantom_fk(q));
-    ASSERT_TRUE(back);
-    for (int j = 0; j < 6; ++j) EXPECT_NEAR((*back)[j], q[j], 1e-9) << "joint " << j;
-  }
-  EXPECT_FALSE(phantom_ik(make_pose(Mat3::Identity(), {0, 0, 0.5})));   // beyond reach
 }
 
 TEST(GantryKinematics, InverseRecoversTheJointsThroughTheHandEye) {

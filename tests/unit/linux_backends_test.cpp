@@ -1,6 +1,5 @@
-// The real Linux transports, as far as this kernel allows without vcan or uhid (a QEMU
-// harness with those modules is its own issue): clear errors for missing devices, and
-// hidraw's read path on a FIFO, which has the same one-write-one-read semantics.
+// The real Linux transports, as far as this kernel allows without vcan or uhid (the QEMU
+// guest tests in tests/kernel/ have those): clear errors for missing and wrong devices.
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
@@ -9,7 +8,7 @@
 #include <filesystem>
 
 #include "drivers/can/socketcan_bus.h"
-#include "drivers/hid/hidraw_device.h"
+#include "drivers/hid/hidapi_backend.h"
 
 namespace pd::drivers {
 namespace {
@@ -39,30 +38,42 @@ TEST(SocketCanBus, AFilterWhoseIdDoesNotFitIsRefusedBeforeAnySocket) {
   EXPECT_NE(bus.error().find("0x800"), std::string::npos) << bus.error();
 }
 
-TEST(HidrawDevice, AMissingNodeIsNamed) {
-  auto d = HidrawDevice::open("/dev/hidraw-does-not-exist");
+TEST(HidapiBackend, EnumeratesWhatThereIsAndNamesAMissingNode) {
+  auto backend = HidapiBackend::create();
+  ASSERT_TRUE(backend) << backend.error();
+  // This machine has no hidraw nodes; the list may be empty but enumerating must not fail.
+  auto list = (*backend)->enumerate();
+  ASSERT_TRUE(list) << list.error();
+  HidDeviceInfo missing;
+  missing.path = "/dev/hidraw-does-not-exist";
+  auto d = (*backend)->open(missing);
   ASSERT_FALSE(d);
-  EXPECT_NE(d.error().find("/dev/hidraw-does-not-exist"), std::string::npos);
+  EXPECT_NE(d.error().find("/dev/hidraw-does-not-exist"), std::string::npos) << d.error();
 }
 
-TEST(HidrawDevice, ReadsReportsWithATimeoutAndWrites) {
+TEST(HidapiBackend, ANodeThatIsNotHidrawIsRefusedByName) {
   const auto fifo = std::filesystem::temp_directory_path() / ("pd_hidraw_fifo_" + std::to_string(::getpid()));
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   struct Remove {
     std::filesystem::path p;
     ~Remove() { std::filesystem::remove(p); }
   } remove_fifo{fifo};
-  auto d = HidrawDevice::open(fifo.string());
-  ASSERT_TRUE(d) << d.error();
-  auto none = (*d)->read(std::chrono::milliseconds(20));
-  ASSERT_TRUE(none);
-  EXPECT_FALSE(none->has_value());
-  const std::vector<uint8_t> report{0x01, 0x34, 0x12, 0x00, 0x04};
-  ASSERT_TRUE((*d)->write(report));
-  auto got = (*d)->read(std::chrono::milliseconds(100));
-  ASSERT_TRUE(got && got->has_value());
-  EXPECT_EQ(**got, report);
-  d->reset();
+  auto backend = HidapiBackend::create();
+  ASSERT_TRUE(backend) << backend.error();
+  HidDeviceInfo info;
+  info.path = fifo.string();
+  auto d = (*backend)->open(info);
+  ASSERT_FALSE(d);   // hidapi checks HIDIOCGRDESCSIZE, which a FIFO does not answer
+  EXPECT_NE(d.error().find(fifo.string()), std::string::npos) << d.error();
+}
+
+TEST(HidapiBackend, TheSysfsDescriptorIsLookedUpOnlyForHidrawNodes) {
+  auto a = read_sysfs_report_descriptor("/tmp/not-a-node");
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().find("not a hidraw node"), std::string::npos) << a.error();
+  auto b = read_sysfs_report_descriptor("/dev/hidraw97");
+  ASSERT_FALSE(b);
+  EXPECT_NE(b.error().find("/sys/class/hidraw/hidraw97/device/report_descriptor"), std::string::npos) << b.error();
 }
 
 }  // namespace

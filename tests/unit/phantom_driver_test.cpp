@@ -52,9 +52,13 @@ TEST(PhantomDriver, CountsReportsLostBetweenReads) {
   mocks::SimPhantomBridge bridge(clock, [](TimePoint) { return mocks::HandSample{}; });
   drivers::PhantomDriver driver(bridge, clock);
   ASSERT_TRUE(driver.read(std::chrono::milliseconds(0)));
-  clock.advance_to(t0 + std::chrono::milliseconds(10));   // nine reports overwritten
+  // 100 reports fall due; the host's queue keeps the newest 64, so the next read sees a gap of 36.
+  clock.advance_to(t0 + std::chrono::milliseconds(100));
   ASSERT_TRUE(driver.read(std::chrono::milliseconds(0)));
-  EXPECT_EQ(driver.counters().sequence_gaps, 9u);
+  EXPECT_EQ(driver.counters().sequence_gaps, 36u);
+  for (int k = 0; k < 63; ++k) ASSERT_TRUE(driver.read(std::chrono::milliseconds(0)));
+  EXPECT_EQ(driver.counters().reports, 65u);
+  EXPECT_EQ(driver.counters().sequence_gaps, 36u);
 }
 
 // A device that hands out whatever bytes a test gives it.
@@ -71,6 +75,9 @@ class ScriptedHid final : public drivers::HidDevice {
   std::expected<void, std::string> write(std::span<const uint8_t> r) override {
     written.emplace_back(r.begin(), r.end());
     return {};
+  }
+  std::expected<std::vector<uint8_t>, std::string> report_descriptor() override {
+    return fw::phantom::report_descriptor();
   }
   std::string name() const override { return "scripted"; }
 };

@@ -2,7 +2,7 @@
 
 #include <numbers>
 
-#include "core/geometry/phantom_kinematics.h"
+#include "drivers/phantom/phantom_kinematics.h"
 #include "core/teleop/pose_limiter.h"
 #include "core/teleop/teleop_mapping.h"
 
@@ -12,7 +12,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 geo::Pose camera_home() { return geo::look_at({0, 0, 0.85}, {0, 0, 0}, {0, -1, 0}); }
-geo::Pose stylus_home() { return geo::phantom_fk({0, 0.25, 0.45, 0, 0, 0}); }
+geo::Pose stylus_home() { return drivers::phantom_fk({0, 0.25, 0.45, 0, 0, 0}); }
 geo::Pose moved(const geo::Pose& p, const geo::Vec3& d) {
   geo::Pose q = p;
   q.translation() += d;
@@ -54,6 +54,50 @@ TEST(TeleopMapping, RotationsFollowAndTheInverseMapAgrees) {
   const geo::Pose d = m.update(s, false);
   EXPECT_NEAR(geo::rotation_angle(d.linear(), camera_home().linear()), 10 * kDeg, 1e-9);
   EXPECT_TRUE(m.stylus_for(d).isApprox(s, 1e-9));
+}
+
+TEST(TeleopMapping, TheFourDofWamTakesOnlyTheFirstThreeMasterDofs) {
+  TeleopConfig cfg;
+  cfg.dofs = TeleopDofs::translation_only;
+  TeleopMapping m(cfg, camera_home());
+  m.update(stylus_home(), false);
+  geo::Pose s = stylus_home();
+  s.linear() = geo::rot_y(20 * kDeg) * geo::rot_x(10 * kDeg) * s.linear();   // the gimbal turns
+  s.translation() += geo::Vec3(0.01, 0, 0);
+  const geo::Pose d = m.update(s, false);
+  EXPECT_LT(geo::rotation_angle(d.linear(), camera_home().linear()), 1e-12);
+  EXPECT_NEAR((d.translation() - camera_home().translation()).norm(), 0.04, 1e-12);
+  // Rate control likewise ignores twist.
+  Eigen::Matrix<double, 6, 1> r;
+  r << 0, 0, 0, 1, 1, 1;
+  EXPECT_LT(geo::rotation_angle(m.update_rate(r, false, 0.5).linear(), camera_home().linear()), 1e-12);
+}
+
+TEST(TeleopMapping, RateControlIntegratesDeflectionInTheCameraFrame) {
+  TeleopConfig cfg;
+  cfg.rate_speed = 0.1;
+  cfg.rate_angular_speed = 0.5;
+  TeleopMapping m(cfg, camera_home());
+  Eigen::Matrix<double, 6, 1> r = Eigen::Matrix<double, 6, 1>::Zero();
+  r[2] = -0.5;   // half deflection away from the operator: forward
+  for (int k = 0; k < 1000; ++k) m.update_rate(r, false, 0.001);
+  const geo::Vec3 moved_by = m.desired().translation() - camera_home().translation();
+  EXPECT_LT((moved_by - camera_home().linear().col(2) * 0.05).norm(), 1e-9);   // 0.5 x 0.1 m/s x 1 s
+  // Clutched: nothing moves, whatever the deflection.
+  const geo::Pose held = m.desired();
+  r << 1, 1, 1, 1, 1, 1;
+  EXPECT_TRUE(m.update_rate(r, true, 0.1).isApprox(held));
+  // A yaw deflection (about the master's up axis) turns the camera about its own -y (image up).
+  r << 0, 0, 0, 0, 1, 0;
+  const geo::Pose turned = m.update_rate(r, false, 0.2);
+  EXPECT_NEAR(geo::rotation_angle(turned.linear(), held.linear()), 0.1, 1e-9);
+  // Beyond-range and non-finite input do not run away.
+  r << 50, 0, 0, 0, 0, 0;
+  const geo::Pose before = m.desired();
+  EXPECT_NEAR((m.update_rate(r, false, 0.1).translation() - before.translation()).norm(), 0.01, 1e-12);
+  r[0] = NAN;
+  EXPECT_TRUE(m.update_rate(r, false, 0.1).isApprox(m.desired()));
+  EXPECT_TRUE(m.desired().matrix().allFinite());
 }
 
 TEST(PoseLimiter, NeverExceedsTheSpeedLimitsAndArrives) {

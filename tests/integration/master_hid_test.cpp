@@ -1,0 +1,191 @@
+// The operator's master end to end on mock hardware: simulated HID devices on a simulated bus,
+// the reconnecting HID connection, the Phantom and 6-DOF drivers, and the operator site's
+// teleop. What must hold when a device goes away mid-run: the driver says so, the camera
+// command holds still, no pose jump reaches teleop when it returns, and reading resumes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "core/link/sim_link.h"
+#include "core/site/operator_site.h"
+#include "drivers/hid/hid_connection.h"
+#include "drivers/hid6dof/hid6dof_driver.h"
+#include "drivers/phantom/phantom_driver.h"
+#include "firmware_iface/phantom_hid_report.h"
+#include "mocks/hid/sim_spacemouse.h"
+#include "mocks/phantom/sim_phantom_bridge.h"
+
+namespace pd {
+namespace {
+
+constexpr auto kMs = std::chrono::milliseconds(1);
+
+geo::Pose camera_home() { return geo::look_at({0, 0, 0.85}, {0, 0, 0}, {0, -1, 0}); }
+
+drivers::HidMatch bridge_ids() {
+  drivers::HidMatch m;
+  m.vendor_id = fw::phantom::kVendorId;
+  m.product_id = fw::phantom::kProductId;
+  return m;
+}
+
+// A hand that homes in the inkwell, lifts the stylus with the clutch held, then keeps moving.
+struct Hand {
+  TimePoint t0;
+  bool back_to_inkwell = false;
+  drivers::PhantomJoints at(TimePoint t) const {
+    const double s = seconds(t - t0);
+    return {0.03 * std::sin(2 * std::numbers::pi * 0.7 * s), 0.25 + 0.04 * std::sin(2 * std::numbers::pi * 0.5 * s),
+            0.45, 0.0, 0.0, 0.0};
+  }
+  mocks::HandSample sample(TimePoint t) const {
+    mocks::HandSample h;
+    const double s = seconds(t - t0);
+    if (s < 0.05 || back_to_inkwell) {
+      h.in_inkwell = true;
+      h.button1 = true;
+      return h;   // all-zero angles: the inkwell pose
+    }
+    h.joints = at(t);
+    h.button1 = s < 0.3;
+    return h;
+  }
+};
+
+struct PhantomRig {
+  SimClock clock;
+  Hand hand{clock.now()};
+  mocks::SimPhantomBridge bridge{clock, [this](TimePoint t) { return hand.sample(t); }, {5000, -77, 123, 9, -9, 1}};
+  mocks::SimHidBackend bus;
+  drivers::HidConnection connection{bus, bridge_ids(), clock, std::chrono::milliseconds(100)};
+  drivers::PhantomDriver driver{connection, clock};
+  link::SimLink link{clock, {0.3, 0.5, 0.0, 0.0}, 1};
+  site::OperatorSite op{clock, driver, link.operator_end(), teleop::TeleopConfig{}, camera_home()};
+  PhantomRig() { bus.add(bridge); }
+
+  // Runs to `until` (s since the start); returns the largest change of the desired camera
+  // position in one tick.
+  double run_until(double until) {
+    double worst = 0;
+    while (seconds(clock.now() - hand.t0) < until) {
+      clock.advance_to(clock.now() + kMs);
+      const geo::Vec3 before = op.desired().translation();
+      op.master_tick();
+      worst = std::max(worst, (op.desired().translation() - before).norm());
+    }
+    return worst;
+  }
+};
+
+TEST(MasterOverHid, ThePhantomUnplugsAndReturnsWithoutAPoseJump) {
+  PhantomRig rig;
+  // The stylus tip moves at most about 0.135 m x 0.04 x 2pi x 0.5 /s + ... < 25 mm/s; scaled
+  // by 4 that is under 0.1 mm per 1 ms tick. A re-anchoring failure would jump centimetres.
+  constexpr double kMaxStep = 0.5e-3;
+  EXPECT_LT(rig.run_until(1.0), kMaxStep);
+  EXPECT_FALSE(rig.op.clutched());
+  const geo::Vec3 at_unplug = rig.op.desired().translation();
+  rig.bridge.unplug();
+  EXPECT_LT(rig.run_until(1.5), kMaxStep);
+  // The driver said so, and the camera command held still while the hand kept moving.
+  EXPECT_GE(rig.op.counters().master_errors, 1u);
+  EXPECT_NE(rig.op.last_error().find("disconnected"), std::string::npos) << rig.op.last_error();
+  EXPECT_TRUE(rig.op.clutched());
+  EXPECT_LT((rig.op.desired().translation() - at_unplug).norm(), 1e-12);
+  EXPECT_EQ(rig.connection.state(), drivers::HidLinkState::disconnected);
+
+  rig.bridge.plug(false);   // back, without losing power: zeros still valid
+  EXPECT_LT(rig.run_until(2.0), kMaxStep);
+  EXPECT_EQ(rig.connection.state(), drivers::HidLinkState::connected);
+  EXPECT_EQ(rig.op.counters().master_reconnects, 1u);
+  EXPECT_EQ(rig.driver.counters().reconnects, 1u);
+  EXPECT_EQ(rig.driver.counters().homing_lost, 0u);
+  EXPECT_EQ(rig.driver.counters().sequence_gaps, 0u);   // the new connection's sequence is not a gap
+  EXPECT_FALSE(rig.op.clutched());
+
+  // Reading resumed: from here the camera follows the hand at the teleop scale again.
+  const geo::Vec3 cam0 = rig.op.desired().translation();
+  const geo::Vec3 hand0 = drivers::phantom_fk(rig.hand.at(rig.clock.now())).translation();
+  EXPECT_LT(rig.run_until(2.6), kMaxStep);
+  const geo::Vec3 cam_moved = rig.op.desired().translation() - cam0;
+  const geo::Vec3 hand_moved = drivers::phantom_fk(rig.hand.at(rig.clock.now() - kMs)).translation() - hand0;
+  ASSERT_GT(hand_moved.norm(), 2e-3);
+  EXPECT_NEAR(cam_moved.norm(), 4.0 * hand_moved.norm(), 0.02 * 4.0 * hand_moved.norm());
+}
+
+TEST(MasterOverHid, APowerCycledBridgeMustBeHomedAgainBeforeItMovesTheCamera) {
+  PhantomRig rig;
+  rig.run_until(1.0);
+  rig.bridge.unplug();
+  rig.run_until(1.2);
+  rig.bridge.plug(true);   // power lost: new encoder zeros, the bridge's homed bit clear
+  rig.run_until(1.6);
+  EXPECT_EQ(rig.driver.counters().homing_lost, 1u);
+  EXPECT_EQ(rig.driver.state(), drivers::PhantomState::unhomed);
+  EXPECT_TRUE(rig.op.clutched());
+  const geo::Vec3 held = rig.op.desired().translation();
+  rig.run_until(2.0);
+  EXPECT_LT((rig.op.desired().translation() - held).norm(), 1e-12);
+  // Back into the inkwell and out again: homed, and teleop continues without a jump.
+  rig.hand.back_to_inkwell = true;
+  rig.run_until(2.1);
+  rig.hand.back_to_inkwell = false;
+  EXPECT_LT(rig.run_until(2.6), 0.5e-3);
+  EXPECT_EQ(rig.driver.state(), drivers::PhantomState::ready);
+  EXPECT_FALSE(rig.op.clutched());
+  EXPECT_GT((rig.op.desired().translation() - held).norm(), 1e-3);
+}
+
+TEST(MasterOverHid, ASpaceMouseThatStallsOrUnplugsStopsTheCamera) {
+  SimClock clock;
+  mocks::SpaceMouseSample now;
+  now.axes = {0, 0, 0, 0, 0, 0};
+  mocks::SimSpaceMouse mouse(clock, mocks::SpaceMouseLayout::split, [&](TimePoint) { return now; }, 8 * kMs, "SM1");
+  mocks::SimHidBackend bus;
+  bus.add(mouse);
+  drivers::HidConnection connection(bus, {}, clock, std::chrono::milliseconds(100));
+  ASSERT_TRUE(connection.connect());
+  auto driver = drivers::Hid6DofDriver::create(connection, clock, drivers::Hid6DofConfig::for_3dconnexion());
+  ASSERT_TRUE(driver) << driver.error();
+  link::SimLink link(clock, {0.3, 0.5, 0.0, 0.0}, 1);
+  teleop::TeleopConfig cfg;
+  cfg.rate_speed = 0.1;
+  site::OperatorSite op(clock, **driver, link.operator_end(), cfg, camera_home());
+  auto run = [&](int ms) {
+    for (int k = 0; k < ms; ++k) {
+      clock.advance_to(clock.now() + kMs);
+      op.master_tick();
+    }
+  };
+  auto position = [&] { return op.desired().translation(); };
+  run(100);
+  EXPECT_LT((position() - camera_home().translation()).norm(), 1e-12);   // at rest: nothing moves
+  now.axes = {350, 0, 0, 0, 0, 0};   // full right
+  run(1000);
+  const geo::Vec3 a = position();
+  EXPECT_NEAR((a - camera_home().translation()).norm(), 0.1, 0.005);   // about 1 s at 0.1 m/s
+  // The device stalls: its reports stop. The camera runs on for at most the stale time.
+  mouse.stall_until(clock.now() + std::chrono::milliseconds(1000));
+  run(1000);
+  const geo::Vec3 b = position();
+  EXPECT_LT((b - a).norm(), 0.1 * 0.26);
+  EXPECT_GT(mouse.fault_counters().stalled, 100u);
+  run(500);   // reports resume: so does motion
+  EXPECT_GT((position() - b).norm(), 0.03);
+  // Unplugged: stops at once.
+  mouse.unplug();
+  run(1);
+  const geo::Vec3 c = position();
+  run(500);
+  EXPECT_LT((position() - c).norm(), 1e-12);
+  EXPECT_TRUE(op.clutched());
+  // Back (the deflection still held): moves again after the retry.
+  mouse.plug(true);
+  run(600);
+  EXPECT_GT((position() - c).norm(), 0.02);
+  EXPECT_EQ(op.counters().master_reconnects, 1u);
+}
+
+}  // namespace
+}  // namespace pd

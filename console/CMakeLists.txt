@@ -3,6 +3,11 @@ add_library(pd_cli STATIC common/cli.cpp)
 target_link_libraries(pd_cli PUBLIC fmt::fmt)
 target_include_directories(pd_cli PUBLIC ${PROJECT_SOURCE_DIR})
 
+# The operator's master configuration (per-device axis mapping of 6-DOF controllers).
+add_library(pd_master_config STATIC common/master_config.cpp)
+target_link_libraries(pd_master_config PUBLIC pd_drivers fmt::fmt PRIVATE nlohmann_json::nlohmann_json)
+target_include_directories(pd_master_config PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_library(pd_sim STATIC
   sim/standard_motion.cpp
   sim/scripted_operator.cpp
@@ -16,5 +21,6 @@ add_executable(pd-sim sim/pd_sim_main.cpp)
 target_link_libraries(pd-sim PRIVATE pd_sim)
 
 # pd-diag: the same tools on the real bus (SocketCAN) and on the simulated WAM.
-add_executable(pd-diag diag/pd_diag_main.cpp diag/diag_bus.cpp diag/can_tool.cpp diag/wam_tool.cpp)
-target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks)
+add_executable(pd-diag diag/pd_diag_main.cpp diag/diag_bus.cpp diag/can_tool.cpp diag/wam_tool.cpp
+  diag/hid_tool.cpp diag/diag_hid.cpp)
+target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks pd_master_config)

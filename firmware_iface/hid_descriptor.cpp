@@ -471,6 +471,28 @@ std::string unit_name(uint32_t unit) {
   return out.empty() ? "none" : out;
 }
 
+std::string usage_name(Usage u) {
+  const uint16_t p = usage_page_of(u), id = usage_id_of(u);
+  switch (p) {
+    case page::kGenericDesktop: {
+      static constexpr std::array<std::pair<uint16_t, const char*>, 18> kNames = {{
+          {gd::kPointer, "Pointer"}, {gd::kMouse, "Mouse"}, {gd::kJoystick, "Joystick"}, {gd::kGamepad, "Gamepad"},
+          {gd::kKeyboard, "Keyboard"}, {0x07, "Keypad"}, {gd::kMultiAxisController, "Multi-axis Controller"},
+          {gd::kX, "X"}, {gd::kY, "Y"}, {gd::kZ, "Z"}, {gd::kRx, "Rx"}, {gd::kRy, "Ry"}, {gd::kRz, "Rz"},
+          {gd::kSlider, "Slider"}, {gd::kDial, "Dial"}, {gd::kWheel, "Wheel"}, {gd::kHatSwitch, "Hat switch"},
+          {0x3A, "Counted Buffer"}}};
+      for (const auto& [k, n] : kNames)
+        if (k == id) return n;
+      return fmt::format("GD:0x{:02X}", id);
+    }
+    case page::kButton: return fmt::format("Button {}", id);
+    case page::kLed: return fmt::format("LED:0x{:02X}", id);
+    case page::kKeyboard: return fmt::format("Key:0x{:02X}", id);
+    case page::kConsumer: return fmt::format("Consumer:0x{:03X}", id);
+    default: return fmt::format("0x{:04X}:0x{:04X}", p, id);
+  }
+}
+
 // ---- writer ----
 
 void DescriptorWriter::emit(ItemType type, uint8_t tag, uint32_t v, int size) {

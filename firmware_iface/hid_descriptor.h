@@ -208,6 +208,9 @@ constexpr uint32_t kCentimetre = 0x11;            // SI linear, length^1
 constexpr uint32_t kRadian = 0x12;                // SI rotation, length^1 (rad)
 constexpr uint32_t kNewtonInSiLinear = 0xE111;    // g cm s^-2 (dyn); exponent 5 makes it N
 }  // namespace unit
+// A usage in words: "X", "Button 3", "Multi-axis Controller", "LED:0x4B", "0xFF00:0x0010".
+std::string usage_name(Usage u);
+
 // A unit code in words, e.g. "cm", "g cm s^-2", "rad".
 std::string unit_name(uint32_t unit);
 

@@ -49,6 +49,19 @@ std::vector<uint8_t> make_descriptor() {
 
 }  // namespace
 
+std::string usage_name(uint16_t id) {
+  static constexpr std::array<const char*, kStatusBits> kStatus = {"status.homed", "status.motors_enabled",
+                                                                  "status.overheat", "status.encoder_fault"};
+  if (id == kUsageBridge) return "bridge";
+  if (id == kUsageSequence) return "sequence";
+  if (id >= kUsageStatusFirst && id < kUsageStatusFirst + kStatusBits) return kStatus[id - kUsageStatusFirst];
+  if (id >= kUsageEncoderFirst && id < kUsageEncoderFirst + kJointCount)
+    return fmt::format("encoder{}", id - kUsageEncoderFirst + 1);
+  if (id >= kUsageForceFirst && id < kUsageForceFirst + 3) return fmt::format("force{}", id - kUsageForceFirst + 1);
+  if (id == kUsageMotorsEnable) return "motors_enable";
+  return {};
+}
+
 const std::vector<uint8_t>& report_descriptor() {
   static const std::vector<uint8_t> d = make_descriptor();
   return d;

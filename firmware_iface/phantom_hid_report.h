@@ -60,6 +60,9 @@ constexpr uint16_t kUsageMotorsEnable = 0x50;
 constexpr int kStatusBits = 4;
 constexpr int kButtonCount = 3;                  // Button page 1-3: front, rear, inkwell
 
+// The name of a usage on the bridge's page ("sequence", "encoder3", ...), empty if none.
+std::string usage_name(uint16_t usage_id);
+
 // The HID report descriptor the bridge serves (USB HID 1.11 items).
 const std::vector<uint8_t>& report_descriptor();
 

@@ -11,7 +11,8 @@ endfunction()
 set(PD_TEST_LIBS pd_firmware_iface)
 pd_test(firmware_iface_test unit/puck_protocol_test.cpp unit/phantom_hid_report_test.cpp unit/candump_test.cpp
   unit/puck_traffic_test.cpp unit/safety_pendant_test.cpp unit/can_error_test.cpp
-  unit/hid_descriptor_test.cpp unit/hid_recording_test.cpp)
+  unit/hid_descriptor_test.cpp unit/hid_recording_test.cpp unit/udev_rules_test.cpp)
+target_compile_definitions(firmware_iface_test PRIVATE PD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 set(PD_TEST_LIBS pd_geometry pd_teleop pd_link)
 pd_test(core_test unit/geometry_test.cpp unit/teleop_test.cpp unit/link_test.cpp)
@@ -46,6 +47,9 @@ set(PD_TEST_LIBS pd_site pd_mocks)
 pd_test(remote_site_test integration/remote_site_test.cpp)
 pd_test(master_hid_test integration/master_hid_test.cpp)
 
+set(PD_TEST_LIBS pd_master_config pd_mocks)
+pd_test(master_config_test unit/master_config_test.cpp)
+
 set(PD_TEST_LIBS pd_sim)
 pd_test(pd_sim_test integration/pd_sim_test.cpp unit/rig_config_test.cpp)
 
@@ -70,6 +74,8 @@ add_test(NAME pd_diag_decodes_a_pd_sim_can_log COMMAND bash ${CMAKE_CURRENT_SOUR
   $<TARGET_FILE:pd-sim> $<TARGET_FILE:pd-diag>)
 add_test(NAME pd_diag_wam_and_can_on_the_simulated_bus COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_wam_test.sh
   $<TARGET_FILE:pd-diag>)
+add_test(NAME pd_diag_hid_on_the_simulated_bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_hid_test.sh
+  $<TARGET_FILE:pd-diag>)
 add_test(NAME pd_diag_cli_unknown_tool COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
   -DARGS=frobnicate -DEXPECT_RC=2 -DEXPECT_TEXT=frobnicate -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_diag_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
@@ -88,7 +94,7 @@ set_tests_properties(kernel_vm_socketcan_on_vcan PROPERTIES TIMEOUT 400 COST 500
 # libFuzzer targets for the frame, candump and error-frame decoders and the WAM driver's
 # cycle, built with clang (Debian's clang-19) and run for a bounded time.
 set(PD_FUZZ_SECONDS 15 CACHE STRING "seconds each fuzz target runs under ctest")
-add_test(NAME fuzz_frames_candump_and_wam_driver
+add_test(NAME fuzz_frames_candump_wam_driver_and_hid
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz ${PD_FUZZ_SECONDS})
 # COST: start it first, so that its build overlaps the other tests instead of trailing them.
-set_tests_properties(fuzz_frames_candump_and_wam_driver PROPERTIES TIMEOUT 900 COST 10000)
+set_tests_properties(fuzz_frames_candump_wam_driver_and_hid PROPERTIES TIMEOUT 900 COST 10000)

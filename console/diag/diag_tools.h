@@ -8,6 +8,7 @@ namespace pd::diag {
 
 int can_tool(const std::vector<std::string>& args);
 int wam_tool(const std::vector<std::string>& args);
+int hid_tool(const std::vector<std::string>& args);
 
 constexpr const char* kCanUsage =
     "  can decode [--json]            candump log lines on stdin -> decoded puck traffic (from, to,\n"
@@ -23,5 +24,21 @@ constexpr const char* kWamUsage =
     "  wam get --bus B ID PROP        one property by name (as the node's firmware numbers it)\n"
     "  wam set --bus B ID PROP VALUE  set, then read back; only what cannot move the arm or weaken\n"
     "                                 its safety: STAT 0/2, MODE idle, safety VL/TL above 0, IFAULT\n";
+
+constexpr const char* kHidUsage =
+    "  hid list [--json]              HID devices: vendor:product, serial, path, usage page:usage, product\n"
+    "  hid descriptor DEVICE|--file FILE [--json]\n"
+    "                                 the report descriptor's items (offset, bytes, nesting) and the\n"
+    "                                 fields found (report, bit offset, size, usages, ranges, unit);\n"
+    "                                 FILE holds raw bytes or hex text\n"
+    "  hid dump DEVICE [--count N] [--duration S] [--json] [--master [--master-config FILE]]\n"
+    "                                 reports decoded through the device's descriptor, one a line;\n"
+    "                                 --master: what the master driver makes of them (Phantom joints\n"
+    "                                 and stylus pose, or a 6-DOF controller's mapped deflection)\n"
+    "  hid record DEVICE --out FILE [--count N] [--duration S]\n"
+    "                                 reports with their times and the descriptor, to replay later\n"
+    "  hid replay FILE [--json] [--master [--master-config FILE]]\n"
+    "                                 a recording decoded as dump decodes a live device\n"
+    "  DEVICE: a path (/dev/hidraw3), VVVV:PPPP or VVVV:PPPP:SERIAL\n";
 
 }  // namespace pd::diag

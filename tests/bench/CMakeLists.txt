@@ -9,3 +9,9 @@ target_link_libraries(wam_loop_bench PRIVATE pd_mocks pd_drivers)
 
 add_executable(carve_bench carve_bench.cpp)
 target_link_libraries(carve_bench PRIVATE pd_carve pd_test_support)
+
+add_executable(master_hid_bench master_hid_bench.cpp)
+target_link_libraries(master_hid_bench PRIVATE pd_drivers benchmark::benchmark)
+
+add_executable(master_loop_bench master_loop_bench.cpp)
+target_link_libraries(master_loop_bench PRIVATE pd_site pd_mocks)

@@ -11,7 +11,9 @@ mkdir -p "$work"
 flags=(-std=c++23 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=undefined
        -I"$src" -isystem /usr/include/eigen3 -DNDEBUG -w)
 libs=("$src"/firmware_iface/{puck_protocol,puck_properties,phantom_hid_report,candump,can_error,safety_pendant,puck_traffic}.cpp
+      "$src"/firmware_iface/{hid_descriptor,hid_recording}.cpp
       "$src"/drivers/wam/{wam_driver,wam_config,wam_model,setpoint_limiter}.cpp
+      "$src"/drivers/hid6dof/hid6dof_driver.cpp
       "$src"/mocks/wam/{sim_can_bus,sim_puck,sim_safety_puck,sim_arm}.cpp)
 headers_changed() {   # headers_changed FILE: a header under the tested folders is newer than FILE
   [[ -n $(find "$src/firmware_iface" "$src/drivers" "$src/mocks/wam" -newer "$1" \( -name '*.h' -o -name '*.def' \) -print -quit) ]]
@@ -39,9 +41,17 @@ build() {   # build NAME MAIN.cpp [defines...]
 build candump_fuzz "$src/tests/fuzz/candump_fuzz.cpp"
 build puck_frame_fuzz "$src/tests/fuzz/puck_frame_fuzz.cpp"
 build wam_driver_fuzz "$src/tests/fuzz/puck_frame_fuzz.cpp" -DPD_FUZZ_DRIVER=1
+build hid_descriptor_fuzz "$src/tests/fuzz/hid_descriptor_fuzz.cpp"
+build hid_recording_fuzz "$src/tests/fuzz/hid_descriptor_fuzz.cpp" -DPD_FUZZ_RECORDING=1
+build hid_master_fuzz "$src/tests/fuzz/hid_master_fuzz.cpp"
 
 # Seeds: the golden lines and frames of the unit tests, in each target's input format.
-mkdir -p "$work/corpus/candump" "$work/corpus/puck_frame" "$work/corpus/wam_driver"
+mkdir -p "$work/corpus/candump" "$work/corpus/puck_frame" "$work/corpus/wam_driver" "$work/corpus/hid_descriptor" \
+  "$work/corpus/hid_recording" "$work/corpus/hid_master"
+# HID: the boot mouse with a report; the split SpaceMouse's descriptor with two reports; a recording.
+printf '\x19\x05\x01\x09\x02\xa1\x01\x09\x01\xa1\x00\x05\x09\x19\x01\x29\x03\x15\x00\x25\x01\x95\x03\x75\x01\x81\x02\x95\x01\x75\x05\x81\x01\x05\x01\x09\x30\x09\x31\x15\x81\x25\x7f\x75\x08\x95\x02\x81\x06\xc0\xc0\x05\xfb\x64' > "$work/corpus/hid_descriptor/seed1"
+printf '\x31\x05\x01\x09\x08\xa1\x01\x85\x01\x16\xa2\xfe\x26\x5e\x01\x09\x30\x09\x31\x09\x32\x09\x33\x09\x34\x09\x35\x75\x10\x95\x06\x81\x02\x05\x09\x19\x01\x29\x02\x15\x00\x25\x01\x75\x01\x95\x02\x81\x02\xc0\x0d\x01\x2d\x00\x00\x00\x28\x00\x00\x00\x00\x00\xee\xff\x01\xee' > "$work/corpus/hid_master/seed1"
+printf '# pd-hid-recording 1\n# device 046d:c626 serial "" product "x"\n# descriptor 05010908A101C0\n(0.024000) 012D0000002800\n' > "$work/corpus/hid_recording/seed1"
 printf '(1700000000.000100) can0 123#DEADBEEF' > "$work/corpus/candump/seed1"
 printf '(0.000000) can0 463#012345 R' > "$work/corpus/candump/seed2"
 printf '(1.000000) can0 20000040#0000000000000000' > "$work/corpus/candump/seed3"
@@ -55,7 +65,7 @@ cp "$work/corpus/puck_frame/seed1" "$work/corpus/wam_driver/seed1"
 for s in /usr/lib/llvm-19/bin/llvm-symbolizer "$(command -v llvm-symbolizer || true)"; do
   [[ -x $s ]] && export ASAN_SYMBOLIZER_PATH=$s && break
 done
-for t in candump_fuzz puck_frame_fuzz wam_driver_fuzz; do
+for t in candump_fuzz puck_frame_fuzz wam_driver_fuzz hid_descriptor_fuzz hid_recording_fuzz hid_master_fuzz; do
   name=${t%_fuzz}
   echo "run_fuzz: $t for ${secs}s"
   rc=0

@@ -18,7 +18,9 @@ target_link_libraries(pd_drivers PUBLIC pd_firmware_iface Eigen3::Eigen Threads:
 # core cannot reach a backend even by accident.
 add_library(pd_linux_backends STATIC
   can/socketcan_bus.cpp
-  hid/hidapi_backend.cpp)
+  hid/hidapi_backend.cpp
+  hid/uhid_device.cpp
+  hid/uhid_replay.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HIDAPI REQUIRED IMPORTED_TARGET hidapi-hidraw)
 target_link_libraries(pd_linux_backends PUBLIC pd_drivers PRIVATE PkgConfig::HIDAPI)

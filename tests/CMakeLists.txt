@@ -83,13 +83,17 @@ add_test(NAME pd_diag_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARG
 
 add_subdirectory(bench)
 
-# The real SocketCAN backend against a real kernel: Debian's, in a QEMU guest with vcan0
-# (the host kernel has no vcan). The binary is built here and run only in the guest.
+# The real SocketCAN and hidapi backends against a real kernel: Debian's, in a QEMU guest
+# with vcan0 and uhid (the host kernel has neither). The binaries are built here and run
+# only in the guest, one boot for both.
 add_executable(kernel_socketcan_test kernel/socketcan_vcan_test.cpp)
 target_link_libraries(kernel_socketcan_test PRIVATE GTest::gtest_main pd_linux_backends pd_mocks)
-add_test(NAME kernel_vm_socketcan_on_vcan
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 240 $<TARGET_FILE:kernel_socketcan_test>)
-set_tests_properties(kernel_vm_socketcan_on_vcan PROPERTIES TIMEOUT 400 COST 5000)
+add_executable(kernel_hidapi_test kernel/hidapi_uhid_test.cpp)
+target_link_libraries(kernel_hidapi_test PRIVATE GTest::gtest_main pd_linux_backends)
+add_test(NAME kernel_vm_socketcan_on_vcan_and_hidapi_on_uhid
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 300
+    $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test>)
+set_tests_properties(kernel_vm_socketcan_on_vcan_and_hidapi_on_uhid PROPERTIES TIMEOUT 450 COST 5000)
 
 # libFuzzer targets for the frame, candump and error-frame decoders and the WAM driver's
 # cycle, built with clang (Debian's clang-19) and run for a bounded time.

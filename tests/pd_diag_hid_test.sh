@@ -70,6 +70,10 @@ head -3 "$tmp/ph.rec" > "$tmp/cut.rec"
 echo "(0.000000) 01ZZ" >> "$tmp/cut.rec"
 expect_rc 1 "line 4: report" hid replay "$tmp/cut.rec"
 
+# To the kernel: this host has no uhid (the QEMU guest tests that path); the message says so.
+if [[ ! -e /dev/uhid ]]; then expect_rc 1 "/dev/uhid: open" hid replay "$tmp/sm.rec" --uhid; fi
+expect_rc 2 "--uhid: plays to the kernel" hid replay "$tmp/sm.rec" --uhid --master
+
 expect_rc 2 "unknown command" hid frob
 expect_rc 2 "--backend" hid list --backend usb
 expect_rc 2 "expected DEVICE" hid dump --backend sim

@@ -39,6 +39,9 @@ constexpr const char* kHidUsage =
     "                                 reports with their times and the descriptor, to replay later\n"
     "  hid replay FILE [--json] [--master [--master-config FILE]]\n"
     "                                 a recording decoded as dump decodes a live device\n"
+    "  hid replay FILE --uhid [--speed X]\n"
+    "                                 the recording as a virtual device (/dev/uhid, needs root or\n"
+    "                                 access to it): other programs see the recorded device\n"
     "  DEVICE: a path (/dev/hidraw3), VVVV:PPPP or VVVV:PPPP:SERIAL\n";
 
 }  // namespace pd::diag

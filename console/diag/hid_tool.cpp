@@ -1,5 +1,6 @@
 // pd-diag hid: list the HID devices, show a report descriptor as items and fields, dump a
 // device's reports decoded through its own descriptor, record them and replay a recording.
+#include <atomic>
 #include <csignal>
 #include <fstream>
 #include <iterator>
@@ -12,6 +13,7 @@
 #include "console/diag/diag_hid.h"
 #include "console/diag/diag_tools.h"
 #include "drivers/hid/hid_connection.h"
+#include "drivers/hid/uhid_replay.h"
 #include "drivers/hid6dof/hid6dof_driver.h"
 #include "drivers/phantom/phantom_driver.h"
 #include "firmware_iface/hid_descriptor.h"
@@ -38,7 +40,8 @@ int failure(const std::string& what) {
 struct Options {
   std::string backend = "hidapi";
   std::string file, out, master_config;
-  bool json = false, master = false;
+  bool json = false, master = false, uhid = false;
+  double speed = 1.0;
   int64_t count = 0;
   double duration_s = 0;
 };
@@ -73,6 +76,15 @@ std::vector<cli::Flag> flags_for(const std::string& cmd, Options& o) {
                    auto d = cli::parse_double(v, 1e-3, 1e6);
                    if (!d) return std::unexpected(d.error());
                    o.duration_s = *d;
+                   return {};
+                 }});
+  }
+  if (cmd == "replay") {
+    f.push_back({"uhid", false, "", on(o.uhid)});
+    f.push_back({"speed", true, "", [&o](const std::string& v) -> std::expected<void, std::string> {
+                   auto d = cli::parse_double(v, 0.01, 100);
+                   if (!d) return std::unexpected(d.error());
+                   o.speed = *d;
                    return {};
                  }});
   }
@@ -515,6 +527,20 @@ int hid_tool(const std::vector<std::string>& args) {
     if (!rec) return failure(fmt::format("replay: {}: {}", (*positional)[0], rec.error()));
     if (auto d = hid::parse_descriptor(rec->descriptor); !d)
       return failure(fmt::format("replay: {}: its report descriptor: {}", (*positional)[0], d.error().what()));
+    if (o.uhid) {
+      if (o.master || o.json) return usage_error("replay: --uhid: plays to the kernel; --master and --json decode instead");
+      static std::atomic<bool> stop{false};
+      std::signal(SIGINT, [](int) { stop = true; });
+      SteadyClock steady;
+      drivers::UhidReplayOptions uo;
+      uo.speed = o.speed;
+      uo.stop = &stop;
+      auto sent = drivers::play_on_uhid(*rec, steady, uo);
+      if (!sent) return failure("replay: " + sent.error());
+      fmt::print(stderr, "pd-diag: hid replay: {:04x}:{:04x} \"{}\": sent {} of {} reports on /dev/uhid, device removed\n",
+                 rec->vendor_id, rec->product_id, rec->product, *sent, rec->reports.size());
+      return 0;
+    }
     SimClock clock;
     drivers::HidDeviceInfo info;
     info.path = (*positional)[0];

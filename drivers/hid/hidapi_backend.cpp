@@ -61,7 +61,12 @@ class HidapiDevice final : public HidDevice {
     // The largest report a HID device may send (HID_MAX_BUFFER_SIZE in Linux).
     std::vector<uint8_t> buf(16384);
     const int n = hid_read_timeout(d_, buf.data(), buf.size(), static_cast<int>(timeout.count()));
-    if (n < 0) return std::unexpected(fmt::format("read: {}", device_error(d_)));
+    if (n < 0) {
+      // hidapi reports a hangup on the node (the device went away) with no errno: "Success".
+      const std::string e = device_error(d_);
+      return std::unexpected(e == "Success" ? std::string("read: the device went away (hangup on the hidraw node)")
+                                            : fmt::format("read: {}", e));
+    }
     if (n == 0) return std::optional<std::vector<uint8_t>>{};
     buf.resize(static_cast<size_t>(n));
     return std::optional<std::vector<uint8_t>>{std::move(buf)};

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs test binaries inside a QEMU guest on Debian's own kernel, which has the modules the
-# host kernel lacks (vcan here): fetches the kernel package through apt (cached in the build
-# folder), builds an initramfs (busybox, the CAN modules, the binaries and the libraries
+# host kernel lacks (vcan and uhid here): fetches the kernel package through apt (cached in the build
+# folder), builds an initramfs (busybox, the CAN and HID modules, the binaries and the libraries
 # ldd lists), boots it with TCG, streams the guest's console, and exits with the guests'
 # tests' status. A guest that hangs is killed after a bound; anything missing fails loudly.
 #   tests/kernel/run_vm.sh BUILD_DIR TIMEOUT_S TEST_BINARY...
@@ -29,15 +29,16 @@ if [[ ! -f $kdir/boot/vmlinuz-$ver ]]; then
   rm -f "$deb"
 fi
 
-# The base archive: busybox and the modules in load order (cached with the kernel).
-base="$kdir/base.cpio.gz"
+# The base archive: busybox and the modules in load order (cached with the kernel, per list).
+modules=(vcan can-raw uhid hid-generic)
+base="$kdir/base-$(echo "${modules[*]}" | md5sum | cut -c1-8).cpio.gz"
 if [[ ! -f $base ]]; then
   root=$(mktemp -d)
   mkdir -p "$root"/{bin,proc,sys,dev,tmp,modules}
   cp "$(command -v busybox)" "$root/bin/busybox"
   : > "$root/modules.order"
   # One module a call: modprobe takes further words as the first one's parameters.
-  for m in $(for mod in vcan can-raw; do modprobe -d "$kdir" -S "$ver" --show-depends "$mod"; done |
+  for m in $(for mod in "${modules[@]}"; do modprobe -d "$kdir" -S "$ver" --show-depends "$mod"; done |
              awk '/^insmod/ {print $2}'); do
     name=$(basename "$m")
     [[ -f $root/modules/$name ]] && continue

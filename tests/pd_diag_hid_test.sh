@@ -5,14 +5,7 @@ set -uo pipefail
 diag=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
-expect_rc() {   # expect_rc RC TEXT-ON-STDERR args...
-  local rc=$1 text=$2; shift 2
-  local err; err=$("$diag" "$@" 2>&1 >/dev/null); local got=$?
-  [[ $got -eq $rc ]] || fail "pd-diag $* exited $got, expected $rc ($err)"
-  [[ $(printf '%s\n' "$err" | wc -l) -eq 1 ]] || fail "pd-diag $*: expected one line on stderr, got: $err"
-  [[ $err == *"$text"* ]] || fail "pd-diag $*: stderr '$err' does not name '$text'"
-}
+source "$(dirname "$0")/diag_expect.sh"
 
 out=$("$diag" hid list --backend sim) || fail "list failed"
 [[ $(wc -l <<<"$out") -eq 3 ]] || fail "list: three devices expected: $out"

@@ -43,8 +43,10 @@ struct Globals {
 
 struct Locals {
   std::vector<UsageRange> usages;
+  std::vector<bool> short_usage;   // declared in 1-2 bytes: its page is the usage page's
   std::optional<Usage> usage_min;
   size_t usage_min_offset = 0;
+  bool usage_min_short = false;
   int delimiter_depth = 0;
   bool delimited_taken = false;   // inside a delimiter set only the first usage counts
 };
@@ -190,6 +192,14 @@ std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uin
 
     switch (item.type) {
       case ItemType::main: {
+        // A Usage Page declared after short usages applies to them (HID 1.11 6.2.2.8; Linux's
+        // hid_concatenate_last_usage_page): re-page the trailing ones back to the first that
+        // already has the current page.
+        for (size_t k = l.usages.size(); k-- > 0;) {
+          if (!l.short_usage[k]) continue;
+          if (usage_page_of(l.usages[k].min) == g.usage_page) break;
+          l.usages[k] = {usage(g.usage_page, usage_id_of(l.usages[k].min)), usage(g.usage_page, usage_id_of(l.usages[k].max))};
+        }
         switch (item.tag) {
           case main_tag::kInput:
           case main_tag::kOutput:
@@ -236,8 +246,9 @@ std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uin
             break;
           }
           case main_tag::kCollection: {
+            if (data > 0xFF) return fail(at, fmt::format("Collection type 0x{:X} does not fit one byte", data));
             if (data > 0x06 && data < 0x80)
-              return fail(at, fmt::format("Collection type 0x{:02X} is reserved", data));
+              d.warnings.push_back(fmt::format("byte {}: Collection type 0x{:02X} is reserved", at, data));
             if (open.size() >= kMaxCollectionDepth)
               return fail(at, fmt::format("collections nested deeper than {}", kMaxCollectionDepth));
             Collection c;
@@ -254,7 +265,9 @@ std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uin
             open.pop_back();
             item.depth = static_cast<int>(open.size());
             break;
-          default: return fail(at, fmt::format("main item tag 0x{:X} is reserved", item.tag));
+          default:   // Linux warns and goes on; so do we, so that what works there works here
+            d.warnings.push_back(fmt::format("byte {}: main item tag 0x{:X} is reserved; ignored", at, item.tag));
+            break;
         }
         l = Locals{};   // local items apply to one main item
         break;
@@ -306,11 +319,13 @@ std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uin
               l.delimited_taken = true;
             }
             l.usages.push_back({u, u});
+            l.short_usage.push_back(size <= 2);
             break;
           }
           case local_tag::kUsageMin:
             l.usage_min = local_usage(data, size, g.usage_page);
             l.usage_min_offset = at;
+            l.usage_min_short = size <= 2;
             break;
           case local_tag::kUsageMax: {
             if (!l.usage_min) return fail(at, "Usage Maximum without a Usage Minimum");
@@ -321,6 +336,7 @@ std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uin
               return fail(at, fmt::format("Usage Maximum 0x{:X} below Usage Minimum 0x{:X}", usage_id_of(hi),
                                           usage_id_of(*l.usage_min)));
             l.usages.push_back({*l.usage_min, hi});
+            l.short_usage.push_back(size <= 2 && l.usage_min_short);
             l.usage_min.reset();
             break;
           }
@@ -342,11 +358,15 @@ std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uin
               return fail(at, fmt::format("Delimiter value {} (0 closes, 1 opens)", data));
             }
             break;
-          default: return fail(at, fmt::format("local item tag 0x{:X} is reserved", item.tag));
+          default:
+            d.warnings.push_back(fmt::format("byte {}: local item tag 0x{:X} is reserved; ignored", at, item.tag));
+            break;
         }
         break;
       }
-      case ItemType::reserved: return fail(at, fmt::format("item type 3 (reserved) in prefix 0x{:02X}", prefix));
+      case ItemType::reserved:
+        d.warnings.push_back(fmt::format("byte {}: item type 3 (reserved) in prefix 0x{:02X}; ignored", at, prefix));
+        break;
     }
     d.items.push_back(item);
   }
@@ -446,6 +466,12 @@ double normalized(const Field& f, int32_t logical) {
   return span > 0 ? std::clamp((logical - double(f.logical_min)) / span, 0.0, 1.0) : 0.0;
 }
 
+double centered(const Field& f, int32_t logical) {
+  if (f.logical_min < 0) return normalized(f, logical);
+  const double span = double(f.logical_max) - f.logical_min;
+  return span > 0 ? std::clamp(2.0 * (logical - double(f.logical_min)) / span - 1.0, -1.0, 1.0) : 0.0;
+}
+
 std::string unit_name(uint32_t unit) {
   if (unit == 0) return "none";
   const uint32_t system = unit & 0xF;
@@ -533,7 +559,10 @@ DescriptorWriter& DescriptorWriter::physical_min(int32_t v) { return item_signed
 DescriptorWriter& DescriptorWriter::physical_max(int32_t v) { return item_signed(ItemType::global, global_tag::kPhysicalMax, v); }
 DescriptorWriter& DescriptorWriter::unit(uint32_t u) { return item_unsigned(ItemType::global, global_tag::kUnit, u); }
 DescriptorWriter& DescriptorWriter::unit_exponent(int8_t e) {
-  return item_unsigned(ItemType::global, global_tag::kUnitExponent, static_cast<uint32_t>(e) & 0xF);
+  // The spec's nibble holds -8..7; beyond that, a whole signed byte (which parsers also read).
+  if (e >= -8 && e <= 7) return item_unsigned(ItemType::global, global_tag::kUnitExponent, static_cast<uint32_t>(e) & 0xF);
+  emit(ItemType::global, global_tag::kUnitExponent, static_cast<uint8_t>(e), 1);
+  return *this;
 }
 DescriptorWriter& DescriptorWriter::report_size(uint32_t bits) { return item_unsigned(ItemType::global, global_tag::kReportSize, bits); }
 DescriptorWriter& DescriptorWriter::report_count(uint32_t n) { return item_unsigned(ItemType::global, global_tag::kReportCount, n); }

@@ -9,7 +9,10 @@
 // (usages, usage ranges) apply to the next main item only; main items (input, output, feature,
 // collection, end collection) create fields and the collection tree. Like the Linux HID core,
 // a logical or physical maximum that reads negative while its minimum is not is taken as
-// unsigned (descriptors write 0..255 as 15 00 25 FF). Every rejection names the byte offset.
+// unsigned (descriptors write 0..255 as 15 00 25 FF), a Usage Page declared after short
+// usages applies to them, and reserved main and local tags, reserved item types and collection
+// types are ignored with a warning (a device that works under Linux must work here). Every
+// rejection names the byte offset.
 #include <cstdint>
 #include <expected>
 #include <optional>
@@ -125,6 +128,7 @@ struct ReportDescriptor {
   std::vector<Collection> collections;
   std::vector<Field> fields;
   bool uses_report_ids = false;
+  std::vector<std::string> warnings;   // "byte N: ...": what was ignored
 
   // Report ids that carry `kind` data, ascending (one entry 0 without report ids).
   std::vector<uint8_t> report_ids(ReportKind kind) const;
@@ -165,6 +169,9 @@ std::expected<void, std::string> write_element(const Field& f, uint32_t index, i
 double to_physical(const Field& f, int32_t logical);
 // The value scaled to [-1, 1] (signed ranges, by the larger magnitude) or [0, 1].
 double normalized(const Field& f, int32_t logical);
+// An axis's deflection in [-1, 1]: signed ranges as normalized(), unsigned ones about their
+// middle (a 0..255 stick at rest reads 0, not 0.5).
+double centered(const Field& f, int32_t logical);
 
 // Emits a descriptor item by item in the shortest encoding.
 class DescriptorWriter {

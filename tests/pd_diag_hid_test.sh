@@ -27,9 +27,9 @@ grep -q "output  report 2   bits    0+3x16  data var abs       logical -3300..33
 printf '05 01 09 02 A1 01 09 01 A1 00 05 09 19 01 29 03 15 00 25 01 95 03 75 01 81 02 95 01 75 05 81 01\n05 01 09 30 09 31 15 81 25 7F 75 08 95 02 81 06 C0 C0\n' > "$tmp/mouse.hex"
 out=$("$diag" hid descriptor --file "$tmp/mouse.hex") || fail "descriptor --file"
 grep -q "bits    8+2x8   data var rel       logical -127..127  X Y" <<<"$out" || fail "descriptor --file: X Y: $out"
-xxd -r -p "$tmp/mouse.hex" > "$tmp/mouse.bin" 2>/dev/null && {
-  "$diag" hid descriptor --file "$tmp/mouse.bin" | grep -q "X Y" || fail "descriptor --file raw"
-}
+printf "$(tr -d ' \n' < "$tmp/mouse.hex" | sed 's/../\\x&/g')" > "$tmp/mouse.bin"
+[[ $(stat -c %s "$tmp/mouse.bin") -eq 50 ]] || fail "the raw descriptor file is not 50 bytes"
+"$diag" hid descriptor --file "$tmp/mouse.bin" | grep -q "X Y" || fail "descriptor --file raw"
 printf '05 01 A1 01 C0 C0\n' > "$tmp/bad.hex"
 expect_rc 1 "byte 5: End Collection without an open Collection" hid descriptor --file "$tmp/bad.hex"
 expect_rc 1 "cannot read" hid descriptor --file "$tmp/none"
@@ -40,14 +40,14 @@ out=$("$diag" hid dump 1209:0001 --backend sim --count 3) || fail "dump bridge"
 grep -q "^(0.002000) report 1: sequence=2 status.homed=1 .* Button 3=1 encoder1=1000 encoder2=-2000" <<<"$out" \
   || fail "dump: bridge fields: $out"
 out=$("$diag" hid dump 046d:c626 --backend sim --count 2) || fail "dump SpaceNavigator"
-grep -q "^(0.024000) report 1: X=45 Y=0 Z=40$" <<<"$out" || fail "dump: split translation: $out"
-grep -q "^(0.024000) report 2: Rx=0 Ry=0 Rz=-18$" <<<"$out" || fail "dump: split rotation: $out"
+grep -q "^(0.152000) report 1: X=245 Y=0 Z=40$" <<<"$out" || fail "dump: split translation: $out"
+grep -q "^(0.152000) report 2: Rx=0 Ry=0 Rz=-98$" <<<"$out" || fail "dump: split rotation: $out"
 out=$("$diag" hid dump 046d:c626 --backend sim --count 50 --master) || fail "dump --master"
 grep -q "rate v +0.8" <<<"$out" || fail "dump --master: no deflection: $out"
 # A per-device mapping: vx from -X.
 echo '{"devices": {"046d:c626": {"axes": {"vx": "-X"}, "dead_band": 0}}}' > "$tmp/master.json"
 out=$("$diag" hid dump 046d:c626 --backend sim --count 1 --master --master-config "$tmp/master.json") || fail "--master-config"
-grep -q "rate v -0.129 " <<<"$out" || fail "--master-config: $out"
+grep -q "rate v -0.700 " <<<"$out" || fail "--master-config: $out"
 echo '{"devices": {"046d:c626": {"axes": {"vq": "-X"}}}}' > "$tmp/bad.json"
 expect_rc 1 "devices.046d:c626.axes.vq: unknown axis" hid dump 046d:c626 --backend sim --master --master-config "$tmp/bad.json"
 

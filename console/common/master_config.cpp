@@ -88,6 +88,12 @@ std::expected<drivers::Hid6DofConfig, std::string> master_config_from_json(const
                      (key.substr(5) == "*" || hex4(key.substr(5))));
     if (!ok) return std::unexpected(fmt::format("{}: devices.{}: not \"vvvv:pppp\", \"vvvv:*\" or \"default\" (lowercase hex)", source, key));
   }
+  // Every entry is checked, not only the one this device uses: a typo must not wait for the
+  // day its device is plugged in.
+  for (const auto& [key, value] : d.items()) {
+    drivers::Hid6DofConfig scratch = drivers::Hid6DofConfig::for_3dconnexion();
+    if (auto r = apply_entry(value, fmt::format("{}: devices.{}", source, key), scratch); !r) return std::unexpected(r.error());
+  }
   const std::string exact = fmt::format("{:04x}:{:04x}", vendor_id, product_id);
   const std::string vendor = fmt::format("{:04x}:*", vendor_id);
   for (const std::string& k : {exact, vendor, std::string("default")})

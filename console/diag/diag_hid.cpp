@@ -35,7 +35,8 @@ std::expected<drivers::HidMatch, std::string> parse_device(const std::string& s)
 
 namespace {
 
-// The bench's hand: in the inkwell for 50 ms, then a slow circle with the clutch released.
+// The bench's hand: in the inkwell for 50 ms, lifted out over 250 ms, then a slow circle
+// with the clutch pressed once.
 mocks::HandSample bench_hand(TimePoint t, TimePoint t0) {
   const double s = seconds(t - t0);
   mocks::HandSample h;
@@ -43,8 +44,9 @@ mocks::HandSample bench_hand(TimePoint t, TimePoint t0) {
     h.in_inkwell = true;
     return h;
   }
+  const double u = std::min(1.0, (s - 0.05) / 0.25), lift = u * u * (3 - 2 * u);
   const double w = 2 * std::numbers::pi * 0.5 * s;
-  h.joints = {0.2 * std::sin(w), 0.25 + 0.1 * std::cos(w), 0.45, 0.1 * std::sin(w), 0.0, 0.0};
+  h.joints = {lift * 0.2 * std::sin(w), lift * (0.25 + 0.1 * std::cos(w)), lift * 0.45, lift * 0.1 * std::sin(w), 0.0, 0.0};
   h.button1 = s > 0.5 && s < 0.6;
   return h;
 }
@@ -52,7 +54,7 @@ mocks::HandSample bench_hand(TimePoint t, TimePoint t0) {
 mocks::SpaceMouseSample bench_deflection(TimePoint t, TimePoint t0) {
   const double s = seconds(t - t0);
   mocks::SpaceMouseSample m;
-  if (s < 0.02) return m;   // at rest first: the device is silent
+  if (s < 0.15) return m;   // at rest first: the device is silent (and rate control arms)
   m.axes = {static_cast<int>(std::lround(300 * std::sin(2 * std::numbers::pi * s))), 0, 40, 0, 0,
             static_cast<int>(std::lround(-120 * std::sin(2 * std::numbers::pi * s)))};
   m.buttons = s > 0.3 && s < 0.4 ? 1 : 0;

@@ -345,6 +345,25 @@ class ReportPrinter {
   uint64_t good_ = 0, bad_ = 0;
 };
 
+// Remembers whether the device itself failed (as opposed to a report the driver refused).
+class TransportWatch final : public drivers::HidDevice {
+ public:
+  explicit TransportWatch(drivers::HidDevice& d) : d_(d) {}
+  std::expected<std::optional<std::vector<uint8_t>>, std::string> read(std::chrono::milliseconds t) override {
+    auto r = d_.read(t);
+    if (!r) failed = true;
+    return r;
+  }
+  std::expected<void, std::string> write(std::span<const uint8_t> r) override { return d_.write(r); }
+  std::expected<std::vector<uint8_t>, std::string> report_descriptor() override { return d_.report_descriptor(); }
+  std::string name() const override { return d_.name(); }
+  uint32_t epoch() const override { return d_.epoch(); }
+  bool failed = false;
+
+ private:
+  drivers::HidDevice& d_;
+};
+
 // The master's view: what the driver makes of the reports (the Phantom's joints and stylus,
 // or a 6-DOF controller's mapped deflection).
 class MasterPrinter {
@@ -432,7 +451,8 @@ int decode_reports(const std::string& cmd, drivers::HidDevice& dev, const driver
   auto parsed = hid::parse_descriptor(*desc);
   if (!parsed) return failure(fmt::format("{}: {}: report descriptor: {}", cmd, dev.name(), parsed.error().what()));
   if (o.master) {
-    auto mp = MasterPrinter::create(dev, clock, info, o);
+    TransportWatch watch(dev);
+    auto mp = MasterPrinter::create(watch, clock, info, o);
     if (!mp) return failure(fmt::format("{}: {}", cmd, mp.error()));
     const TimePoint start = clock.now();
     int64_t n = 0;
@@ -442,6 +462,7 @@ int decode_reports(const std::string& cmd, drivers::HidDevice& dev, const driver
       const double t = seconds(clock.now() - start);
       if (o.duration_s > 0 && t >= o.duration_s) break;
       auto s = mp->device().read(std::chrono::milliseconds(100));
+      if (!s && watch.failed) return failure(fmt::format("{}: {}", cmd, s.error()));
       if (!s) {
         ++bad;
         fmt::print(stderr, "pd-diag: ({:.6f}) {}\n", t, s.error());
@@ -484,10 +505,14 @@ int record(DiagHid& h, drivers::HidDevice& dev, const drivers::HidDeviceInfo& in
     ++n;
   });
   out.close();
-  if (!out) return failure(fmt::format("record: {}: write failed", tmp));
+  if (!out) return failure(fmt::format("record: {}: write failed ({} reports kept there)", tmp, n));
+  if (rc != 0) {
+    fmt::print(stderr, "pd-diag: hid record: {} reports before the failure kept in {}\n", n, tmp);
+    return rc;
+  }
   if (std::rename(tmp.c_str(), o.out.c_str()) != 0) return failure(fmt::format("record: {}: cannot rename to {}", tmp, o.out));
   fmt::print(stderr, "pd-diag: hid record: {} reports from {} to {}\n", n, dev.name(), o.out);
-  return rc;
+  return 0;
 }
 
 }  // namespace

@@ -36,6 +36,11 @@ void OperatorSite::master_tick() {
       epoch_ = m.epoch;
       teleop_.disengage();
     }
+    if (m.lost_before > kMaxContinuousGap) {
+      // The device stalled while the hand moved on: what follows is not continuous either.
+      ++counters_.master_reanchors;
+      teleop_.disengage();
+    }
     // Until the master is homed its angles mean nothing, and a faulted encoder's counts
     // neither: keep it clutched.
     clutched_ = m.clutch || !m.homed || m.in_inkwell || m.device_fault;
@@ -43,7 +48,7 @@ void OperatorSite::master_tick() {
       teleop_.update(geo::Pose(m.stylus), clutched_);
     } else {
       rate_ = m.rate;
-      rate_time_ = m.time;
+      rate_time_ = m.rate_time;
     }
     last_master_time_ = m.time;
   }

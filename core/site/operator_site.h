@@ -15,6 +15,7 @@ struct OperatorCounters {
   uint64_t master_samples = 0;
   uint64_t master_errors = 0;      // bad reports and disconnections
   uint64_t master_reconnects = 0;
+  uint64_t master_reanchors = 0;   // a gap in a position master's reports re-anchored teleop
   uint64_t commands_sent = 0;
   uint64_t frames_received = 0;
   uint64_t frames_rejected = 0;   // wrong size or encoding
@@ -27,6 +28,8 @@ class OperatorSite {
                const geo::Pose& initial_camera);
   // A rate master's last deflection counts this long without a fresh report.
   static constexpr Duration kRateStaleAfter = std::chrono::milliseconds(250);
+  // More reports lost than this between two position samples and teleop re-anchors (20 ms at 1 kHz).
+  static constexpr uint32_t kMaxContinuousGap = 20;
   // Reads every master report that is due; call at the master's rate.
   void master_tick();
   void send_command();

@@ -55,8 +55,12 @@ std::expected<void, std::string> HidConnection::connect() {
     if (!info_) {
       match_.vendor_id = d.vendor_id;
       match_.product_id = d.product_id;
-      if (!d.serial.empty()) match_.serial = d.serial;
-      else match_.path = d.path;
+      if (!d.serial.empty()) {
+        match_.serial = d.serial;
+        match_.path.clear();   // asked for by path, but paths change on replug; the serial does not
+      } else {
+        match_.path = d.path;
+      }
     }
     info_ = d;
     state_ = HidLinkState::connected;
@@ -76,8 +80,7 @@ void HidConnection::drop(const std::string& why) {
 }
 
 std::expected<std::optional<std::vector<uint8_t>>, std::string> HidConnection::read(std::chrono::milliseconds timeout) {
-  if (!device_) {
-    if (clock_.now() >= next_try_ && connect()) return device_->read(timeout);
+  if (!device_ && !(clock_.now() >= next_try_ && connect())) {
     clock_.sleep_for(std::min<Duration>(timeout, std::max<Duration>(Duration::zero(), next_try_ - clock_.now())));
     return std::optional<std::vector<uint8_t>>{};
   }

@@ -1,5 +1,6 @@
 #include "drivers/hid6dof/hid6dof_driver.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -86,6 +87,7 @@ std::expected<void, std::string> Hid6DofDriver::load_layout() {
     }
   }
   raw_ = {};
+  raw_time_ = {};
   buttons_ = 0;
   return {};
 }
@@ -98,10 +100,13 @@ std::expected<std::optional<MasterState>, std::string> Hid6DofDriver::read(std::
     raw_ = {};   // never hold a deflection across an outage
     return std::unexpected(bytes.error());
   }
-  if (!*bytes) return std::optional<MasterState>{};
+  // The epoch moves when the connection reopens the device, before any report of it.
   if (device_.epoch() != epoch_) {
     if (epoch_ != 0) ++counters_.reconnects;
     epoch_ = device_.epoch();
+    epoch_start_ = clock_.now();
+    armed_ = false;
+    axis_reports_in_epoch_ = 0;
     // A reconnect may be another device with the same serial; take its layout afresh.
     if (auto r = load_layout(); !r) {
       ++counters_.bad_reports;
@@ -109,6 +114,7 @@ std::expected<std::optional<MasterState>, std::string> Hid6DofDriver::read(std::
       return std::unexpected(r.error());
     }
   }
+  if (!*bytes) return std::optional<MasterState>{};
   const std::vector<uint8_t>& report = **bytes;
   auto id = hid::report_id_of(descriptor_, report);
   if (!id || (descriptor_.report_size(hid::ReportKind::input, *id) == 0)) {
@@ -117,20 +123,52 @@ std::expected<std::optional<MasterState>, std::string> Hid6DofDriver::read(std::
                                        id ? fmt::format("id {}", *id) : id.error()));
   }
   const size_t want = descriptor_.report_size(hid::ReportKind::input, *id);
-  if (report.size() < want) {
+  if (report.size() != want) {
     ++counters_.bad_reports;
     return std::unexpected(fmt::format("{}: input report {}: {} bytes, its descriptor declares {}", device_.name(), *id,
                                        report.size(), want));
   }
+  // All axes of the report are checked before any is taken: a bad report changes nothing.
+  const TimePoint now = clock_.now();
+  std::array<std::optional<double>, 6> fresh{};
   for (size_t i = 0; i < axis_fields_.size(); ++i) {
-    const hid::FieldRef& f = axis_fields_[i];
-    if (f.field->report_id != *id) continue;
-    auto v = hid::read_element(*f.field, f.index, report, descriptor_.uses_report_ids);
+    const hid::Field& f = *axis_fields_[i].field;
+    if (f.report_id != *id) continue;
+    auto v = hid::read_element(f, axis_fields_[i].index, report, descriptor_.uses_report_ids);
     if (!v) {
       ++counters_.bad_reports;
       return std::unexpected(fmt::format("{}: axis {}: {}", device_.name(), kAxisNames[i], v.error()));
     }
-    raw_[i] = hid::normalized(*f.field, *v);
+    if (*v < f.logical_min || *v > f.logical_max) {
+      if (f.flags & hid::flag::kNullState) {
+        fresh[i] = 0.0;   // "no value" in the field's null state: no deflection
+        continue;
+      }
+      // Devices overshoot their declared range a little; far outside it is not a deflection.
+      const double extent = std::max(std::abs(double(f.logical_min)), std::abs(double(f.logical_max)));
+      if (std::abs(double(*v)) > 2.0 * extent) {
+        ++counters_.bad_reports;
+        return std::unexpected(fmt::format("{}: axis {}: {} is far outside the declared {}..{}", device_.name(),
+                                           kAxisNames[i], *v, f.logical_min, f.logical_max));
+      }
+    }
+    fresh[i] = hid::centered(f, *v);
+  }
+  bool axes_here = false;
+  for (size_t i = 0; i < fresh.size(); ++i)
+    if (fresh[i]) {
+      raw_[i] = *fresh[i];
+      raw_time_[i] = now;
+      axes_here = true;
+    }
+  if (axes_here) {
+    rate_time_ = now;
+    // At rest: every axis's latest value is zero (a split layout's other report still counts).
+    bool at_rest = true;
+    for (size_t i = 0; i < raw_.size(); ++i)
+      if (raw_[i] != 0.0 && now - raw_time_[i] <= config_.stale_after) at_rest = false;
+    if (at_rest || (axis_reports_in_epoch_ == 0 && now - epoch_start_ > config_.held_window)) armed_ = true;
+    ++axis_reports_in_epoch_;
   }
   bool buttons_here = false;
   uint32_t buttons = 0;
@@ -145,7 +183,8 @@ std::expected<std::optional<MasterState>, std::string> Hid6DofDriver::read(std::
   state_ = Hid6DofState::ready;
 
   MasterState s;
-  s.time = clock_.now();
+  s.time = now;
+  s.rate_time = rate_time_;
   s.sequence = ++sequence_;
   s.control = MasterControl::rate;
   s.epoch = epoch_;
@@ -157,7 +196,8 @@ std::expected<std::optional<MasterState>, std::string> Hid6DofDriver::read(std::
   const double db = config_.dead_band;
   for (size_t m = 0; m < 6; ++m) {
     const Hid6DofAxis& a = config_.axes[m];
-    const double v = raw_[static_cast<size_t>(source_index(a.source))];
+    const size_t src = static_cast<size_t>(source_index(a.source));
+    const double v = !armed_ || now - raw_time_[src] > config_.stale_after ? 0.0 : raw_[src];
     const double mag = std::abs(v) <= db ? 0.0 : (std::abs(v) - db) / (1.0 - db);
     s.rate[static_cast<Eigen::Index>(m)] = std::clamp(std::copysign(mag, v) * a.sign * a.gain, -1.0, 1.0);
   }

@@ -3,8 +3,14 @@
 // report descriptor declares Generic Desktop X, Y, Z, Rx, Ry, Rz. The layout comes from the
 // device's own descriptor, so split reports (translation in report 1, rotation in report 2,
 // older SpaceMice) and combined ones (all six in report 1) need no special case. Each axis is
-// scaled to [-1, 1] by its logical range, passed through a dead-band, and mapped to a master
-// axis with a sign from the configuration (devices differ in which way is "up").
+// scaled to [-1, 1] by its logical range (unsigned ranges about their middle), passed through
+// a dead-band, and mapped to a master axis with a sign from the configuration (devices differ
+// in which way is "up"). What cannot be a deflection is refused, never clamped into one: a
+// report of the wrong length, a value far outside its declared range. A value in a field's
+// null state, or one not refreshed for `stale_after`, counts as zero. A deflection that was
+// already held when the device (re)connected is not a command: after a connect the axes read
+// zero until the cap has been at rest (a zero report, or the device silent for `held_window`
+// after connecting, which is how a SpaceMouse at rest behaves).
 #include <array>
 #include <memory>
 
@@ -25,6 +31,12 @@ struct Hid6DofConfig {
   std::array<Hid6DofAxis, 6> axes;
   double dead_band = 0.08;   // fraction of full scale ignored around zero
   int clutch_button = 1;     // 1-based Button usage; 0: no clutch
+  // An axis not refreshed this long reads zero (a lost "released" report must not leave the
+  // camera moving, whatever other reports keep coming).
+  Duration stale_after = std::chrono::milliseconds(250);
+  // A deflected SpaceMouse reports every few milliseconds: axis data within this time of a
+  // connect means the cap was held when it connected.
+  Duration held_window = std::chrono::milliseconds(100);
   // 3Dconnexion's convention: +X right, +Y toward the user, +Z pushing down; likewise for
   // the rotations. The master frame has y up and z toward the operator.
   static Hid6DofConfig for_3dconnexion();
@@ -38,6 +50,8 @@ class Hid6DofDriver final : public MasterDevice {
   // Reads the device's descriptor and finds its axes; fails naming the missing usages.
   static std::expected<std::unique_ptr<Hid6DofDriver>, std::string> create(HidDevice& device, Clock& clock,
                                                                            Hid6DofConfig config);
+  Hid6DofDriver(const Hid6DofDriver&) = delete;   // its field references point into itself
+  Hid6DofDriver& operator=(const Hid6DofDriver&) = delete;
   std::expected<std::optional<MasterState>, std::string> read(std::chrono::milliseconds timeout) override;
   std::expected<void, std::string> set_force(const std::array<double, 3>& newtons, bool enable) override;
   MasterCounters counters() const override { return counters_; }
@@ -56,6 +70,11 @@ class Hid6DofDriver final : public MasterDevice {
   std::array<fw::hid::FieldRef, 6> axis_fields_{};   // X Y Z Rx Ry Rz
   std::vector<fw::hid::FieldRef> button_fields_;     // Button page elements, input
   std::array<double, 6> raw_{};
+  std::array<TimePoint, 6> raw_time_{};
+  TimePoint rate_time_{};
+  TimePoint epoch_start_{};
+  bool armed_ = false;             // the cap has been at rest since the connect
+  uint64_t axis_reports_in_epoch_ = 0;
   uint32_t buttons_ = 0;
   uint32_t epoch_ = 0;
   uint32_t sequence_ = 0;

@@ -20,12 +20,14 @@ enum class MasterControl : uint8_t { position, rate };
 struct MasterState {
   TimePoint time{};
   uint32_t sequence = 0;            // the device's counter where it has one
+  uint32_t lost_before = 0;         // reports lost just before this one (sequence gap)
   MasterControl control = MasterControl::position;
   // Position masters: the stylus in the master's base frame (x right, y up, z toward the operator).
   Eigen::Isometry3d stylus = Eigen::Isometry3d::Identity();
   // Rate masters: deflection in [-1, 1] after the dead-band, as (vx vy vz wx wy wz) in the
   // same master frame.
   Eigen::Matrix<double, 6, 1> rate = Eigen::Matrix<double, 6, 1>::Zero();
+  TimePoint rate_time{};            // rate masters: when axis data last arrived (buttons do not count)
   std::array<double, 6> joints{};   // rad (Phantom: 3 actuated, 3 gimbal)
   uint32_t buttons = 0;             // bit k: button k+1 held
   bool button1 = false;
@@ -39,7 +41,8 @@ struct MasterState {
 
 struct MasterCounters {
   uint64_t reports = 0;
-  uint64_t bad_reports = 0;      // failed to decode: counted and dropped
+  uint64_t bad_reports = 0;      // failed to decode or implausible: counted and dropped
+  uint64_t implausible_reports = 0;   // decoded, but moving a joint faster than a hand can
   uint64_t sequence_gaps = 0;    // reports lost between two received ones
   uint64_t out_of_order = 0;     // a repeated or older sequence number
   uint64_t device_faults = 0;    // reports flagged with a device fault

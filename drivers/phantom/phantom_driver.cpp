@@ -34,29 +34,57 @@ std::expected<std::optional<MasterState>, std::string> PhantomDriver::read(std::
     ++counters_.bad_reports;
     return std::unexpected(fmt::format("{}: {}", device_.name(), report.error()));
   }
-  ++counters_.reports;
   if (device_.epoch() != epoch_) {
     // A new connection: its sequence is not a continuation of the old one's, and a bridge
     // that lost power has new encoder zeros (it says so by clearing its homed bit).
     if (epoch_ != 0) ++counters_.reconnects;
     epoch_ = device_.epoch();
     last_sequence_.reset();
+    last_counts_.reset();
     if (homed_ && !(report->status & ph::kStatusHomed)) {
       homed_ = false;
       ++counters_.homing_lost;
     }
   }
+  uint32_t lost = 0;
   if (last_sequence_) {
     // Modulo 2^16: a forward step of up to half the range is loss, more is a repeat or reorder.
     const uint16_t step = static_cast<uint16_t>(report->sequence - *last_sequence_);
-    if (step == 0 || step > 0x8000) ++counters_.out_of_order;
-    else counters_.sequence_gaps += step - 1u;
+    if (step == 0 || step > 0x8000) {
+      ++counters_.out_of_order;
+    } else {
+      counters_.sequence_gaps += step - 1u;
+      lost = step - 1u;
+    }
   }
+  // No hand moves a joint this fast: a report that says so is garbage from the bridge, not
+  // motion, and must not reach teleop. Encoders that jumped and stay there (a slipped belt, a
+  // bridge bug) are taken after a run of agreeing reports, as a discontinuity (re-anchor).
+  if (last_counts_) {
+    const double window_s = 1e-3 * (lost + 1.0);
+    for (int j = 0; j < ph::kJointCount; ++j) {
+      const double cpr = j < 3 ? ph::kActuatedCountsPerRad : ph::kGimbalCountsPerRad;
+      const double moved = std::abs(double(int64_t{report->counts[j]} - (*last_counts_)[j])) / cpr;
+      if (moved <= kMaxJointSpeed * window_s) continue;
+      if (++implausible_run_ < kAcceptJumpAfter) {
+        ++counters_.bad_reports;
+        ++counters_.implausible_reports;
+        return std::unexpected(fmt::format("{}: joint {} moved {:.3f} rad in {} report(s), faster than {} rad/s: dropped",
+                                           device_.name(), j + 1, moved, lost + 1, kMaxJointSpeed));
+      }
+      lost = UINT32_MAX;   // accepted as a new start: nothing before it is continuous with it
+      break;
+    }
+  }
+  implausible_run_ = 0;
+  last_counts_ = report->counts;
   last_sequence_ = report->sequence;
+  ++counters_.reports;
 
   MasterState s;
   s.time = clock_.now();
   s.sequence = report->sequence;
+  s.lost_before = lost;
   s.device_fault = report->status & (ph::kStatusEncoderFault | ph::kStatusOverheat);
   if (s.device_fault) ++counters_.device_faults;
   s.epoch = epoch_;

@@ -23,6 +23,8 @@ const char* phantom_state_name(PhantomState s);
 
 class PhantomDriver final : public MasterDevice {
  public:
+  static constexpr double kMaxJointSpeed = 30.0;   // rad/s: beyond any hand on a Phantom
+  static constexpr int kAcceptJumpAfter = 20;      // agreeing reports after an encoder jump
   PhantomDriver(HidDevice& device, Clock& clock, PhantomCalibration calibration = {})
       : device_(device), clock_(clock), calibration_(calibration) {}
   std::expected<std::optional<MasterState>, std::string> read(std::chrono::milliseconds timeout) override;
@@ -37,6 +39,8 @@ class PhantomDriver final : public MasterDevice {
   PhantomCalibration calibration_;
   MasterCounters counters_;
   std::optional<uint16_t> last_sequence_;
+  std::optional<std::array<int32_t, 6>> last_counts_;
+  int implausible_run_ = 0;
   uint32_t epoch_ = 0;
   bool homed_ = false;
   PhantomState state_ = PhantomState::waiting;

@@ -4,7 +4,9 @@
 // command holds still, no pose jump reaches teleop when it returns, and reading resumes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <numbers>
 
 #include "core/link/sim_link.h"
@@ -30,25 +32,35 @@ drivers::HidMatch bridge_ids() {
   return m;
 }
 
-// A hand that homes in the inkwell, lifts the stylus with the clutch held, then keeps moving.
+// A hand that homes in the inkwell, lifts the stylus out with the clutch held, then keeps
+// moving. Every move is continuous, as a hand's is (the driver drops reports that are not).
 struct Hand {
   TimePoint t0;
-  bool back_to_inkwell = false;
+  std::optional<double> inkwell_from, inkwell_until;   // s: a return to the inkwell and back out
+  static constexpr double kLift = 0.2;                 // s to move between the inkwell and the work pose
   drivers::PhantomJoints at(TimePoint t) const {
     const double s = seconds(t - t0);
     return {0.03 * std::sin(2 * std::numbers::pi * 0.7 * s), 0.25 + 0.04 * std::sin(2 * std::numbers::pi * 0.5 * s),
             0.45, 0.0, 0.0, 0.0};
   }
-  mocks::HandSample sample(TimePoint t) const {
-    mocks::HandSample h;
-    const double s = seconds(t - t0);
-    if (s < 0.05 || back_to_inkwell) {
-      h.in_inkwell = true;
-      h.button1 = true;
-      return h;   // all-zero angles: the inkwell pose
+  // 0 in the inkwell, 1 at the work pose.
+  double out_of_inkwell(double s) const {
+    auto ramp = [](double u) { u = std::clamp(u, 0.0, 1.0); return u * u * (3 - 2 * u); };
+    double out = s < 0.05 ? 0.0 : ramp((s - 0.05) / kLift);
+    if (inkwell_from && s >= *inkwell_from) {
+      out = 1.0 - ramp((s - *inkwell_from) / kLift);
+      if (inkwell_until && s >= *inkwell_until) out = ramp((s - *inkwell_until) / kLift);
     }
-    h.joints = at(t);
-    h.button1 = s < 0.3;
+    return out;
+  }
+  mocks::HandSample sample(TimePoint t) const {
+    const double s = seconds(t - t0);
+    const double u = out_of_inkwell(s);
+    mocks::HandSample h;
+    const auto q = at(t);
+    for (int j = 0; j < 6; ++j) h.joints[j] = u * q[j];
+    h.in_inkwell = u == 0.0;
+    h.button1 = u < 1.0 || s < 0.3;
     return h;
   }
 };
@@ -103,6 +115,7 @@ TEST(MasterOverHid, ThePhantomUnplugsAndReturnsWithoutAPoseJump) {
   EXPECT_EQ(rig.driver.counters().homing_lost, 0u);
   EXPECT_EQ(rig.driver.counters().sequence_gaps, 0u);   // the new connection's sequence is not a gap
   EXPECT_FALSE(rig.op.clutched());
+  EXPECT_EQ(rig.driver.counters().implausible_reports, 0u);
 
   // Reading resumed: from here the camera follows the hand at the teleop scale again.
   const geo::Vec3 cam0 = rig.op.desired().translation();
@@ -128,13 +141,25 @@ TEST(MasterOverHid, APowerCycledBridgeMustBeHomedAgainBeforeItMovesTheCamera) {
   rig.run_until(2.0);
   EXPECT_LT((rig.op.desired().translation() - held).norm(), 1e-12);
   // Back into the inkwell and out again: homed, and teleop continues without a jump.
-  rig.hand.back_to_inkwell = true;
-  rig.run_until(2.1);
-  rig.hand.back_to_inkwell = false;
-  EXPECT_LT(rig.run_until(2.6), 0.5e-3);
+  rig.hand.inkwell_from = 2.0;
+  rig.hand.inkwell_until = 2.3;
+  EXPECT_LT(rig.run_until(2.9), 0.5e-3);
+  EXPECT_EQ(rig.driver.counters().implausible_reports, 0u);
   EXPECT_EQ(rig.driver.state(), drivers::PhantomState::ready);
   EXPECT_FALSE(rig.op.clutched());
   EXPECT_GT((rig.op.desired().translation() - held).norm(), 1e-3);
+}
+
+TEST(MasterOverHid, AStalledBridgeReAnchorsInsteadOfJumping) {
+  PhantomRig rig;
+  constexpr double kMaxStep = 0.5e-3;
+  EXPECT_LT(rig.run_until(1.0), kMaxStep);
+  // The endpoint stalls for 400 ms while the hand keeps moving: the reports are lost.
+  rig.bridge.stall_until(rig.clock.now() + std::chrono::milliseconds(400));
+  EXPECT_LT(rig.run_until(2.0), kMaxStep);
+  EXPECT_GT(rig.driver.counters().sequence_gaps, 300u);
+  EXPECT_EQ(rig.op.counters().master_reanchors, 1u);
+  EXPECT_FALSE(rig.op.clutched());
 }
 
 TEST(MasterOverHid, ASpaceMouseThatStallsOrUnplugsStopsTheCamera) {
@@ -180,11 +205,16 @@ TEST(MasterOverHid, ASpaceMouseThatStallsOrUnplugsStopsTheCamera) {
   run(500);
   EXPECT_LT((position() - c).norm(), 1e-12);
   EXPECT_TRUE(op.clutched());
-  // Back (the deflection still held): moves again after the retry.
+  // Back with the deflection still held: not a command until the cap has been at rest.
   mouse.plug(true);
   run(600);
-  EXPECT_GT((position() - c).norm(), 0.02);
+  EXPECT_LT((position() - c).norm(), 1e-12);
   EXPECT_EQ(op.counters().master_reconnects, 1u);
+  now.axes = {0, 0, 0, 0, 0, 0};
+  run(100);
+  now.axes = {350, 0, 0, 0, 0, 0};
+  run(500);
+  EXPECT_GT((position() - c).norm(), 0.03);
 }
 
 }  // namespace

@@ -80,7 +80,7 @@ TEST(HidapiOnUhid, EnumeratesReadsWritesAndReconnects) {
   PhantomCalibration cal;
   PhantomDriver driver(connection, clock, cal);
   ASSERT_TRUE(bridge->send_input(report(7, {100, 200, 300, 40, 50, 60}, ph::kInkwell)));
-  ASSERT_TRUE(bridge->send_input(report(8, {900, 200, 300, 40, 50, 60})));
+  ASSERT_TRUE(bridge->send_input(report(8, {300, 200, 300, 40, 50, 60})));
   std::vector<MasterState> got;
   for (int i = 0; i < 20 && got.size() < 2; ++i) {
     auto s = driver.read(100ms);
@@ -90,7 +90,7 @@ TEST(HidapiOnUhid, EnumeratesReadsWritesAndReconnects) {
   ASSERT_EQ(got.size(), 2u);
   EXPECT_TRUE(got[0].in_inkwell);
   EXPECT_TRUE(got[1].homed);
-  EXPECT_NEAR(got[1].joints[0], 800 / ph::kActuatedCountsPerRad, 1e-9);   // relative to the inkwell
+  EXPECT_NEAR(got[1].joints[0], 200 / ph::kActuatedCountsPerRad, 1e-9);   // relative to the inkwell
   EXPECT_EQ(driver.counters().sequence_gaps, 0u);
 
   // Output: through hidraw and the kernel to the device.
@@ -152,6 +152,8 @@ TEST(HidapiOnUhid, ASpaceNavigatorDrivesTheSixDofMaster) {
   ASSERT_TRUE(connection.connect()) << connection.last_error();
   auto driver = Hid6DofDriver::create(connection, clock, Hid6DofConfig::for_3dconnexion());
   ASSERT_TRUE(driver) << driver.error();
+  // At rest first: a deflection already held when the device appears is not a command.
+  ASSERT_TRUE(mouse->send_input(std::vector<uint8_t>{0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00}));
   ASSERT_TRUE(mouse->send_input(std::vector<uint8_t>{0x01, 0x5E, 0x01, 0x00, 0x00, 0x00, 0x00}));   // X = +350
   ASSERT_TRUE(mouse->send_input(std::vector<uint8_t>{0x02, 0x00, 0x00, 0x00, 0x00, 0xA2, 0xFE}));   // Rz = -350
   ASSERT_TRUE(mouse->send_input(std::vector<uint8_t>{0x03, 0x01, 0x00}));                           // button 1

@@ -2,6 +2,8 @@
 // nothing moves because of it. Deterministic random inputs, bounded in count.
 #include <gtest/gtest.h>
 
+#include <deque>
+
 #include <algorithm>
 #include <random>
 
@@ -132,7 +134,13 @@ TEST(GarbageInput, TheWamDriverCountsStrayFramesAndKeepsControl) {
 
 class RandomHid final : public drivers::HidDevice {
  public:
+  std::deque<std::vector<uint8_t>> first;   // handed out before the noise
   std::expected<std::optional<std::vector<uint8_t>>, std::string> read(std::chrono::milliseconds) override {
+    if (!first.empty()) {
+      auto f = std::move(first.front());
+      first.pop_front();
+      return std::optional<std::vector<uint8_t>>{std::move(f)};
+    }
     std::vector<uint8_t> r(rng_() % 40);
     for (auto& b : r) b = static_cast<uint8_t>(rng_());
     if (!r.empty() && rng_() % 2) r[0] = fw::phantom::kInputReportId;
@@ -147,33 +155,53 @@ class RandomHid final : public drivers::HidDevice {
   std::mt19937 rng_{14};
 };
 
-TEST(GarbageInput, ThePhantomDriverCountsBadReports) {
+TEST(GarbageInput, ThePhantomDriverCountsBadReportsAndGarbageNeverMovesAJointFast) {
   SimClock clock;
   RandomHid hid;
   drivers::PhantomDriver driver(hid, clock);
   int errors = 0;
-  for (int i = 0; i < 20000; ++i)
-    if (!driver.read(std::chrono::milliseconds(0))) ++errors;
+  std::optional<std::array<double, 6>> last;
+  for (int i = 0; i < 20000; ++i) {
+    auto s = driver.read(std::chrono::milliseconds(0));
+    if (!s) {
+      ++errors;
+      continue;
+    }
+    if (!*s) continue;
+    // Whatever is accepted is either continuous with the last accepted sample or flagged as
+    // a new start (which re-anchors teleop): garbage never becomes a jump of the stylus.
+    if (last && (**s).lost_before != UINT32_MAX)
+      for (int j = 0; j < 6; ++j)
+        ASSERT_LE(std::abs((**s).joints[j] - (*last)[j]),
+                  drivers::PhantomDriver::kMaxJointSpeed * 1e-3 * ((**s).lost_before + 1.0) + 1e-9);
+    last = (**s).joints;
+  }
   EXPECT_EQ(static_cast<uint64_t>(errors), driver.counters().bad_reports);
   EXPECT_EQ(driver.counters().bad_reports + driver.counters().reports, 20000u);
+  EXPECT_GT(driver.counters().implausible_reports, 0u);
 }
 
-TEST(GarbageInput, TheSixDofDriverCountsBadReports) {
+TEST(GarbageInput, TheSixDofDriverCountsBadReportsAndGarbageIsNotADeflection) {
   SimClock clock;
   RandomHid hid;
   const auto d = fw::spacemouse::split_report_descriptor();
   hid.descriptor.assign(d.begin(), d.end());
+  // The cap at rest first (armed), then noise.
+  hid.first = {{0x01, 0, 0, 0, 0, 0, 0}, {0x02, 0, 0, 0, 0, 0, 0}};
   auto driver = drivers::Hid6DofDriver::create(hid, clock, drivers::Hid6DofConfig::for_3dconnexion());
   ASSERT_TRUE(driver) << driver.error();
-  int errors = 0;
+  int errors = 0, moving = 0;
   for (int i = 0; i < 20000; ++i) {
+    clock.advance_to(clock.now() + std::chrono::milliseconds(1));
     auto s = (*driver)->read(std::chrono::milliseconds(0));
     if (!s) ++errors;
-    else if (*s) for (int k = 0; k < 6; ++k) ASSERT_LE(std::abs((**s).rate[k]), 1.0);
+    else if (*s && !(**s).rate.isZero()) ++moving;
   }
   EXPECT_EQ(static_cast<uint64_t>(errors), (*driver)->counters().bad_reports);
   EXPECT_EQ((*driver)->counters().bad_reports + (*driver)->counters().reports, 20000u);
-  EXPECT_GT((*driver)->counters().bad_reports, 10000u);
+  EXPECT_GT((*driver)->counters().bad_reports, 19000u);
+  // Random bytes of exactly the right length with every axis within twice its range: rare.
+  EXPECT_LT(moving, 20) << moving << " random reports became a deflection";
 }
 
 TEST(GarbageInput, LinkBytesThatAreNotAnEnvelopeAreRefused) {

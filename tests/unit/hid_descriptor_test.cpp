@@ -276,8 +276,6 @@ TEST(HidDescriptor, MalformedDescriptorsAreRejectedNamingTheByte) {
       {"report count absurd", {0x75, 0x08, 0x97, 0xA0, 0x86, 0x01, 0x00, 0x81, 0x02}, 7, "Report Count 100000"},
       {"report too long", {0x76, 0x00, 0x01, 0x96, 0x00, 0x30, 0x81, 0x02}, 6, "grows past 16384 bytes"},
       {"report id 0", {0x85, 0x00}, 0, "Report ID 0 is reserved"},
-      {"reserved item type", {0x05, 0x01, 0x0C}, 2, "item type 3"},
-      {"reserved main tag", {0x05, 0x01, 0xD1, 0x00}, 2, "main item tag 0xD"},
       {"reserved global tag", {0xC5, 0x00}, 0, "global item tag 0xC"},
       {"usage max without min", {0x05, 0x09, 0x29, 0x03}, 2, "Usage Maximum without a Usage Minimum"},
       {"usage min without max", {0x05, 0x09, 0x19, 0x01, 0x75, 0x01, 0x95, 0x01, 0x81, 0x02}, 2,
@@ -287,8 +285,8 @@ TEST(HidDescriptor, MalformedDescriptorsAreRejectedNamingTheByte) {
        "Logical Minimum 16 above Logical Maximum 5"},
       {"field before the first report id", {0x75, 0x08, 0x95, 0x01, 0x81, 0x02, 0x85, 0x01, 0x81, 0x02}, 4,
        "before the first Report ID"},
-      {"reserved collection type", {0xA1, 0x10, 0xC0}, 0, "Collection type 0x10 is reserved"},
       {"unbalanced delimiter", {0xA9, 0x00}, 0, "Delimiter close without an open set"},
+      {"collection type beyond a byte", {0xA2, 0x00, 0x01, 0xC0}, 0, "Collection type 0x100 does not fit one byte"},
   };
   for (const Malformed& c : cases) {
     auto d = parse_descriptor(c.bytes);
@@ -297,6 +295,50 @@ TEST(HidDescriptor, MalformedDescriptorsAreRejectedNamingTheByte) {
     EXPECT_NE(d.error().message.find(c.message), std::string::npos) << c.what << ": " << d.error().what();
     EXPECT_EQ(d.error().what().rfind("byte ", 0), 0u) << c.what;
   }
+}
+
+TEST(HidDescriptor, ReservedItemsAreIgnoredWithAWarningAsLinuxDoes) {
+  // A reserved item type, a reserved main tag, a reserved local tag and a reserved collection
+  // type around a boot mouse: Linux binds such devices, so the fields must still be found.
+  std::vector<uint8_t> bytes = {0x0C, 0xD1, 0x00, 0xB9, 0x01, 0xA1, 0x10};
+  bytes.insert(bytes.end(), kBootMouse.begin(), kBootMouse.end());
+  bytes.push_back(0xC0);
+  const ReportDescriptor d = parsed(bytes);
+  ASSERT_EQ(d.warnings.size(), 4u);
+  EXPECT_EQ(d.warnings[0], "byte 0: item type 3 (reserved) in prefix 0x0C; ignored");
+  EXPECT_EQ(d.warnings[1], "byte 1: main item tag 0xD is reserved; ignored");
+  EXPECT_EQ(d.warnings[2], "byte 3: local item tag 0xB is reserved; ignored");
+  EXPECT_EQ(d.warnings[3], "byte 5: Collection type 0x10 is reserved");
+  expect_field(d, usage(page::kGenericDesktop, gd::kY), 0, 16, 8, -127, 127);
+}
+
+TEST(HidDescriptor, AnUnsignedMaximumInAShortItem) {
+  // 15 00 25 FF: 0..255, not 0..-1 (as Linux reads it); and with a negative minimum, signed.
+  const ReportDescriptor u = parsed(std::vector<uint8_t>{0x09, 0x30, 0x15, 0x00, 0x25, 0xFF, 0x75, 0x08, 0x95, 0x01, 0x81, 0x02});
+  EXPECT_EQ(u.fields[0].logical_min, 0);
+  EXPECT_EQ(u.fields[0].logical_max, 255);
+  EXPECT_FALSE(u.fields[0].is_signed());
+  const std::vector<uint8_t> report = {0xFF};
+  EXPECT_EQ(*read_element(u.fields[0], 0, report, false), 255);
+  EXPECT_DOUBLE_EQ(centered(u.fields[0], 255), 1.0);
+  EXPECT_NEAR(centered(u.fields[0], 128), 0.0, 0.005);   // a stick at rest
+  EXPECT_DOUBLE_EQ(centered(u.fields[0], 0), -1.0);
+  const ReportDescriptor s = parsed(std::vector<uint8_t>{0x09, 0x30, 0x15, 0x81, 0x25, 0x7F, 0x75, 0x08, 0x95, 0x01, 0x81, 0x02});
+  EXPECT_EQ(*read_element(s.fields[0], 0, report, false), -1);
+}
+
+TEST(HidDescriptor, AUsagePageAfterShortUsagesAppliesToThem) {
+  // Usage (X), Usage Page (Generic Desktop), Input: X is a Generic Desktop usage (HID 1.11
+  // 6.2.2.8; Linux concatenates the last usage page at the main item).
+  const ReportDescriptor d = parsed(std::vector<uint8_t>{0x05, 0x09, 0x09, 0x30, 0x09, 0x31, 0x05, 0x01, 0x15, 0x81,
+                                                         0x25, 0x7F, 0x75, 0x08, 0x95, 0x02, 0x81, 0x02});
+  expect_field(d, usage(page::kGenericDesktop, gd::kX), 0, 0, 8, -127, 127);
+  expect_field(d, usage(page::kGenericDesktop, gd::kY), 0, 8, 8, -127, 127);
+  // Usages already on the current page stop the re-paging; extended usages keep their page.
+  const ReportDescriptor e = parsed(std::vector<uint8_t>{0x0B, 0x01, 0x00, 0x09, 0x00, 0x05, 0x01, 0x09, 0x30,
+                                                         0x75, 0x08, 0x95, 0x02, 0x81, 0x02});
+  EXPECT_EQ(e.fields[0].usage_of_element(0), usage(page::kButton, 1));
+  EXPECT_EQ(e.fields[0].usage_of_element(1), usage(page::kGenericDesktop, gd::kX));
 }
 
 TEST(HidDescriptor, WriteThenReadEveryElementBack) {

@@ -46,6 +46,7 @@ TEST(MasterConfig, ErrorsNameTheFileAndTheKey) {
       {R"({"devices": {"default": {"clutch_button": 1.5}}})", "devices.default.clutch_button: expected an integer"},
       {R"({"devices": {"default": {"gain": {"wx": 11}}}})", "devices.default: axis wx: gain 11"},
       {R"({"devices": {"default": {"speed": 1}}})", "devices.default.speed: unknown key"},
+      {R"({"devices": {"046d:c626": {"dead_band": -1}}})", "devices.046d:c626: dead_band -1"},   // not this device's entry
   };
   for (const Case& c : cases) {
     auto r = master_config_from_json(c.json, "m.json", 0x256F, 0xC635);

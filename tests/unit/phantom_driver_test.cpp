@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "drivers/phantom/phantom_driver.h"
@@ -17,18 +18,17 @@ TEST(PhantomDriver, HomesInTheInkwellAndReportsJointAngles) {
       clock,
       [&](TimePoint t) {
         mocks::HandSample h;
-        if (t - t0 < std::chrono::milliseconds(5)) {
-          h.in_inkwell = true;   // resting at all-zero angles
-        } else {
-          h.joints = pose;
-          h.button2 = true;
-        }
+        // Resting at all-zero angles for 5 ms, then moving to `pose` over 100 ms (10 rad/s at most).
+        const double u = std::clamp(seconds(t - t0 - std::chrono::milliseconds(5)) / 0.1, 0.0, 1.0);
+        h.in_inkwell = t - t0 < std::chrono::milliseconds(5);
+        for (int j = 0; j < 6; ++j) h.joints[j] = u * pose[j];
+        h.button2 = !h.in_inkwell;
         return h;
       },
       {12345, -999, 42, 7, -7, 300});
   drivers::PhantomDriver driver(bridge, clock);
   std::optional<drivers::MasterState> last;
-  for (int k = 0; k < 20; ++k) {
+  for (int k = 0; k < 120; ++k) {
     clock.advance_to(t0 + k * std::chrono::milliseconds(1));
     auto s = driver.read(std::chrono::milliseconds(0));
     ASSERT_TRUE(s) << s.error();
@@ -42,7 +42,7 @@ TEST(PhantomDriver, HomesInTheInkwellAndReportsJointAngles) {
     const double res = 1.0 / (j < 3 ? fw::phantom::kActuatedCountsPerRad : fw::phantom::kGimbalCountsPerRad);
     EXPECT_NEAR(last->joints[j], pose[j], res) << "joint " << j;
   }
-  EXPECT_EQ(driver.counters().reports, 20u);
+  EXPECT_EQ(driver.counters().reports, 120u);
   EXPECT_EQ(driver.counters().sequence_gaps, 0u);
 }
 
@@ -149,6 +149,46 @@ TEST(PhantomDriver, AHugeForceSaturatesInItsOwnDirection) {
   drivers::PhantomDriver driver(bridge, clock);
   ASSERT_TRUE(driver.set_force({1e17, -1e17, 1e300}, true));
   EXPECT_EQ(bridge.last_output()->force_milli, (std::array<int16_t, 3>{3300, -3300, 3300}));
+}
+
+TEST(PhantomDriver, AJointThatMovesFasterThanAHandIsGarbageNotMotion) {
+  SimClock clock;
+  ScriptedHid hid;
+  auto push = [&](uint16_t seq, int32_t c0) {
+    fw::phantom::InputReport r;
+    r.sequence = seq;
+    r.counts = {c0, 0, 0, 0, 0, 0};
+    const auto b = fw::phantom::encode_input(r);
+    hid.reports.emplace_back(b.begin(), b.end());
+  };
+  push(0, 0);
+  push(1, 100);        // 12.5 rad/s: a fast hand
+  push(2, 8100);       // 1 rad in 1 ms: garbage
+  push(3, 200);        // continuous with the last good one
+  push(13, 2200);      // 0.25 rad over 11 reports' time, after 9 lost: 22.7 rad/s, plausible
+  drivers::PhantomDriver driver(hid, clock);
+  std::vector<std::expected<std::optional<drivers::MasterState>, std::string>> out;
+  for (int i = 0; i < 5; ++i) out.push_back(driver.read(std::chrono::milliseconds(0)));
+  EXPECT_TRUE(out[0] && out[1]);
+  ASSERT_FALSE(out[2]);
+  EXPECT_NE(out[2].error().find("joint 1 moved 1.000 rad in 1 report(s)"), std::string::npos) << out[2].error();
+  ASSERT_TRUE(out[3] && *out[3]);
+  EXPECT_EQ((*out[3])->lost_before, 1u);   // the dropped report counts as lost
+  ASSERT_TRUE(out[4] && *out[4]);
+  EXPECT_EQ(driver.counters().implausible_reports, 1u);
+  EXPECT_EQ(driver.counters().reports, 4u);
+  // Encoders that jump and stay: taken after a run of agreeing reports, as a discontinuity.
+  for (uint16_t k = 0; k < drivers::PhantomDriver::kAcceptJumpAfter; ++k) push(static_cast<uint16_t>(14 + k), 500000);
+  int errors = 0;
+  std::optional<drivers::MasterState> taken;
+  for (int k = 0; k < drivers::PhantomDriver::kAcceptJumpAfter; ++k) {
+    auto s = driver.read(std::chrono::milliseconds(0));
+    if (!s) ++errors;
+    else if (*s && !taken) taken = **s;
+  }
+  EXPECT_EQ(errors, drivers::PhantomDriver::kAcceptJumpAfter - 1);
+  ASSERT_TRUE(taken);
+  EXPECT_EQ(taken->lost_before, UINT32_MAX);
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ TEST(UdevRules, GrantTheBridgeAndEvery3DconnexionControllerInLowercaseHex) {
   std::ifstream in(PD_SOURCE_DIR "/udev/70-pd-hid.rules");
   ASSERT_TRUE(in);
   std::set<std::string> ids;
-  const std::regex rule(R"re(^SUBSYSTEM=="hidraw", ATTRS\{idVendor\}=="([0-9a-f]{4})"(?:, ATTRS\{idProduct\}=="([0-9a-f]{4})")?, MODE="0660", GROUP="plugdev", TAG\+="uaccess")re");
+  const std::regex rule(R"re(^SUBSYSTEM=="hidraw", ATTRS\{idVendor\}=="([0-9a-f]{4})"(?:, ATTRS\{idProduct\}=="([0-9a-f]{4})")?, MODE="0660", GROUP="plugdev", TAG\+="uaccess"$)re");
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty() || line[0] == '#') continue;

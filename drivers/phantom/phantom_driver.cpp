@@ -40,22 +40,26 @@ std::expected<std::optional<MasterState>, std::string> PhantomDriver::read(std::
     if (epoch_ != 0) ++counters_.reconnects;
     epoch_ = device_.epoch();
     last_sequence_.reset();
+    accepted_sequence_.reset();
     last_counts_.reset();
     if (homed_ && !(report->status & ph::kStatusHomed)) {
       homed_ = false;
       ++counters_.homing_lost;
     }
   }
-  uint32_t lost = 0;
   if (last_sequence_) {
     // Modulo 2^16: a forward step of up to half the range is loss, more is a repeat or reorder.
     const uint16_t step = static_cast<uint16_t>(report->sequence - *last_sequence_);
-    if (step == 0 || step > 0x8000) {
-      ++counters_.out_of_order;
-    } else {
-      counters_.sequence_gaps += step - 1u;
-      lost = step - 1u;
-    }
+    if (step == 0 || step > 0x8000) ++counters_.out_of_order;
+    else counters_.sequence_gaps += step - 1u;
+  }
+  last_sequence_ = report->sequence;
+  // Reports since the last one accepted (lost or dropped): the time a joint had to move in,
+  // and, when long, a discontinuity for teleop.
+  uint32_t lost = 0;
+  if (accepted_sequence_) {
+    const uint16_t step = static_cast<uint16_t>(report->sequence - *accepted_sequence_);
+    if (step != 0 && step <= 0x8000) lost = step - 1u;
   }
   // No hand moves a joint this fast: a report that says so is garbage from the bridge, not
   // motion, and must not reach teleop. Encoders that jumped and stay there (a slipped belt, a
@@ -78,7 +82,7 @@ std::expected<std::optional<MasterState>, std::string> PhantomDriver::read(std::
   }
   implausible_run_ = 0;
   last_counts_ = report->counts;
-  last_sequence_ = report->sequence;
+  accepted_sequence_ = report->sequence;
   ++counters_.reports;
 
   MasterState s;

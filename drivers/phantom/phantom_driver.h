@@ -38,7 +38,8 @@ class PhantomDriver final : public MasterDevice {
   Clock& clock_;
   PhantomCalibration calibration_;
   MasterCounters counters_;
-  std::optional<uint16_t> last_sequence_;
+  std::optional<uint16_t> last_sequence_;       // of the last report decoded (gap counting)
+  std::optional<uint16_t> accepted_sequence_;   // of the last report accepted
   std::optional<std::array<int32_t, 6>> last_counts_;
   int implausible_run_ = 0;
   uint32_t epoch_ = 0;

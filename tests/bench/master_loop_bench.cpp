@@ -43,7 +43,8 @@ int main(int argc, char** argv) {
       h.in_inkwell = true;
       return h;
     }
-    h.joints = {0.2 * std::sin(2 * std::numbers::pi * 0.5 * s), 0.25, 0.45, 0.0, 0.1, 0.0};
+    const double lift = std::min(1.0, (s - 0.05) / 0.25);   // out of the inkwell, as a hand does
+    h.joints = {lift * 0.2 * std::sin(2 * std::numbers::pi * 0.5 * s), lift * 0.25, lift * 0.45, 0.0, lift * 0.1, 0.0};
     return h;
   });
   mocks::SimHidBackend bus;

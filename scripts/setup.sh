@@ -14,6 +14,7 @@ PACKAGES=(
   clang-19 libclang-rt-19-dev
   libcgal-dev
   libhidapi-dev
+  libturbojpeg0-dev
   qemu-system-x86 busybox-static kmod cpio iproute2
 )
 

@@ -29,7 +29,8 @@ pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp)
 
 set(PD_TEST_LIBS pd_mocks pd_drivers)
 pd_test(drivers_mocks_test unit/wam_driver_test.cpp unit/wam_model_test.cpp unit/phantom_driver_test.cpp unit/camera_driver_test.cpp
-  unit/phantom_kinematics_test.cpp unit/hid6dof_driver_test.cpp unit/hid_connection_test.cpp)
+  unit/phantom_kinematics_test.cpp unit/hid6dof_driver_test.cpp unit/hid_connection_test.cpp
+  unit/mjpeg_decode_test.cpp)
 
 set(PD_TEST_LIBS pd_mocks pd_drivers)
 pd_test(wam_rig_test integration/wam_rig_test.cpp)
@@ -83,17 +84,19 @@ add_test(NAME pd_diag_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARG
 
 add_subdirectory(bench)
 
-# The real SocketCAN and hidapi backends against a real kernel: Debian's, in a QEMU guest
-# with vcan0 and uhid (the host kernel has neither). The binaries are built here and run
+# The real SocketCAN, hidapi and V4L2 backends against a real kernel: Debian's, in a QEMU
+# guest with vcan0, uhid and vivid (the host kernel has none of them). The binaries are built here and run
 # only in the guest, one boot for both.
 add_executable(kernel_socketcan_test kernel/socketcan_vcan_test.cpp)
 target_link_libraries(kernel_socketcan_test PRIVATE GTest::gtest_main pd_linux_backends pd_mocks)
 add_executable(kernel_hidapi_test kernel/hidapi_uhid_test.cpp)
 target_link_libraries(kernel_hidapi_test PRIVATE GTest::gtest_main pd_linux_backends)
-add_test(NAME kernel_vm_socketcan_on_vcan_and_hidapi_on_uhid
+add_executable(kernel_v4l2_test kernel/v4l2_vivid_test.cpp)
+target_link_libraries(kernel_v4l2_test PRIVATE GTest::gtest_main pd_linux_backends)
+add_test(NAME kernel_vm_socketcan_hidapi_and_v4l2
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 300
-    $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test>)
-set_tests_properties(kernel_vm_socketcan_on_vcan_and_hidapi_on_uhid PROPERTIES TIMEOUT 450 COST 5000)
+    $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test> $<TARGET_FILE:kernel_v4l2_test>)
+set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 450 COST 5000)
 
 # libFuzzer targets for the frame, candump and error-frame decoders and the WAM driver's
 # cycle, built with clang (Debian's clang-19) and run for a bounded time.

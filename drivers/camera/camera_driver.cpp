@@ -3,24 +3,79 @@
 #include <algorithm>
 
 #include <fmt/format.h>
+#include <turbojpeg.h>
 
 namespace pd::drivers {
 namespace {
 
-uint8_t clamp8(int v) { return static_cast<uint8_t>(std::clamp(v, 0, 255)); }
+// Fixed-point BT.601 (limited range) terms, scaled by 256 and rounded, one table per term.
+struct YuvTables {
+  int y[256], rv[256], gu[256], gv[256], bu[256];
+  uint8_t clip_table[1024];   // (value >> 8) + 384 -> 0..255
+  uint8_t clip(int v) const { return clip_table[(v >> 8) + 384]; }
+};
+
+const YuvTables& yuv_tables() {
+  static const YuvTables t = [] {
+    YuvTables t{};
+    for (int i = 0; i < 256; ++i) {
+      t.y[i] = 298 * (i - 16) + 128;
+      t.rv[i] = 409 * (i - 128);
+      t.gu[i] = -100 * (i - 128);
+      t.gv[i] = -208 * (i - 128);
+      t.bu[i] = 516 * (i - 128);
+    }
+    for (int i = 0; i < 1024; ++i) t.clip_table[i] = static_cast<uint8_t>(std::clamp(i - 384, 0, 255));
+    return t;
+  }();
+  return t;
+}
 
 int bytes_per_pixel(PixelFormat f) {
   switch (f) {
     case PixelFormat::Rgb24: return 3;
     case PixelFormat::Grey: return 1;
     case PixelFormat::Yuyv: return 2;
+    case PixelFormat::Mjpeg: return 0;
   }
   return 0;
+}
+
+// One decompressor per thread: tjInitDecompress allocates, frames come at 30 Hz per camera.
+tjhandle decompressor() {
+  struct Handle {
+    tjhandle h = tjInitDecompress();
+    ~Handle() {
+      if (h) tjDestroy(h);
+    }
+  };
+  thread_local Handle handle;
+  return handle.h;
+}
+
+// MJPEG as UVC cameras send it. libjpeg-turbo fills in the standard Huffman tables when a
+// frame omits them (UVC's MJPEG does), so such frames decode as they are.
+std::expected<Image, std::string> decode_mjpeg(const FrameBuffer& b) {
+  tjhandle h = decompressor();
+  if (!h) return std::unexpected(std::string("libturbojpeg: cannot create a decompressor"));
+  if (b.bytes.size() < 4 || b.bytes[0] != 0xFF || b.bytes[1] != 0xD8)
+    return std::unexpected(fmt::format("frame {}: {} bytes without a JPEG start marker", b.sequence, b.bytes.size()));
+  int w = 0, hgt = 0, subsamp = 0, colorspace = 0;
+  if (tjDecompressHeader3(h, b.bytes.data(), b.bytes.size(), &w, &hgt, &subsamp, &colorspace) != 0)
+    return std::unexpected(fmt::format("frame {}: JPEG header: {}", b.sequence, tjGetErrorStr2(h)));
+  if (w != b.width || hgt != b.height)
+    return std::unexpected(fmt::format("frame {}: the JPEG is {}x{}, the stream {}x{}", b.sequence, w, hgt, b.width, b.height));
+  Image img{w, hgt, 3, std::vector<uint8_t>(static_cast<size_t>(w) * hgt * 3)};
+  // A warning (a truncated or corrupt entropy stream) still leaves a damaged picture: drop it.
+  if (tjDecompress2(h, b.bytes.data(), b.bytes.size(), img.pixels.data(), w, 0, hgt, TJPF_RGB, 0) != 0)
+    return std::unexpected(fmt::format("frame {}: JPEG data: {}", b.sequence, tjGetErrorStr2(h)));
+  return img;
 }
 
 }  // namespace
 
 std::expected<Image, std::string> to_rgb(const FrameBuffer& b) {
+  if (b.format == PixelFormat::Mjpeg) return decode_mjpeg(b);
   const int bpp = bytes_per_pixel(b.format);
   if (b.width <= 0 || b.height <= 0 || b.stride < b.width * bpp)
     return std::unexpected(fmt::format("frame {}: bad geometry {}x{} stride {}", b.sequence, b.width, b.height, b.stride));
@@ -38,19 +93,19 @@ std::expected<Image, std::string> to_rgb(const FrameBuffer& b) {
       case PixelFormat::Grey:
         for (int x = 0; x < b.width; ++x) dst[3 * x] = dst[3 * x + 1] = dst[3 * x + 2] = src[x];
         break;
-      case PixelFormat::Yuyv:
-        // BT.601 limited range, as UVC cameras send it.
+      case PixelFormat::Yuyv: {
+        // BT.601 limited range, as UVC cameras send it, through tables (no multiplies per pixel).
+        const YuvTables& t = yuv_tables();
         for (int x = 0; x < b.width; x += 2) {
-          const int y0 = src[2 * x] - 16, u = src[2 * x + 1] - 128, y1 = src[2 * x + 2] - 16, v = src[2 * x + 3] - 128;
-          for (int k = 0; k < 2; ++k) {
-            const int c = 298 * (k ? y1 : y0);
-            uint8_t* p = dst + 3 * (x + k);
-            p[0] = clamp8((c + 409 * v + 128) >> 8);
-            p[1] = clamp8((c - 100 * u - 208 * v + 128) >> 8);
-            p[2] = clamp8((c + 516 * u + 128) >> 8);
-          }
+          const int y0 = t.y[src[2 * x]], u = src[2 * x + 1], y1 = t.y[src[2 * x + 2]], v = src[2 * x + 3];
+          const int r = t.rv[v], g = t.gu[u] + t.gv[v], bb = t.bu[u];
+          uint8_t* p = dst + 3 * x;
+          p[0] = t.clip(y0 + r), p[1] = t.clip(y0 + g), p[2] = t.clip(y0 + bb);
+          p[3] = t.clip(y1 + r), p[4] = t.clip(y1 + g), p[5] = t.clip(y1 + bb);
         }
         break;
+      }
+      case PixelFormat::Mjpeg: break;   // decoded above
     }
   }
   return img;

@@ -15,3 +15,6 @@ target_link_libraries(master_hid_bench PRIVATE pd_drivers benchmark::benchmark)
 
 add_executable(master_loop_bench master_loop_bench.cpp)
 target_link_libraries(master_loop_bench PRIVATE pd_site pd_mocks)
+
+add_executable(camera_decode_bench camera_decode_bench.cpp)
+target_link_libraries(camera_decode_bench PRIVATE pd_drivers pd_opencv benchmark::benchmark)

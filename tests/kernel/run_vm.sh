@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs test binaries inside a QEMU guest on Debian's own kernel, which has the modules the
-# host kernel lacks (vcan and uhid here): fetches the kernel package through apt (cached in the build
-# folder), builds an initramfs (busybox, the CAN and HID modules, the binaries and the libraries
+# host kernel lacks (vcan, uhid and vivid here): fetches the kernel package through apt (cached in the build
+# folder), builds an initramfs (busybox, the CAN, HID and video modules, the binaries and the libraries
 # ldd lists), boots it with TCG, streams the guest's console, and exits with the guests'
 # tests' status. A guest that hangs is killed after a bound; anything missing fails loudly.
 #   tests/kernel/run_vm.sh BUILD_DIR TIMEOUT_S TEST_BINARY...
@@ -30,7 +30,7 @@ if [[ ! -f $kdir/boot/vmlinuz-$ver ]]; then
 fi
 
 # The base archive: busybox and the modules in load order (cached with the kernel, per list).
-modules=(vcan can-raw uhid hid-generic)
+modules=(vcan can-raw uhid hid-generic vivid)
 base="$kdir/base-$(echo "${modules[*]}" | md5sum | cut -c1-8).cpio.gz"
 if [[ ! -f $base ]]; then
   root=$(mktemp -d)

@@ -1,0 +1,232 @@
+#include "drivers/v4l2/v4l2_source.h"
+
+#include <fcntl.h>
+#include <linux/videodev2.h>
+#include <poll.h>
+#include <sys/ioctl.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include <fmt/format.h>
+
+namespace pd::drivers {
+namespace {
+
+int xioctl(int fd, unsigned long request, void* arg) {
+  int r;
+  do r = ::ioctl(fd, request, arg);
+  while (r < 0 && errno == EINTR);
+  return r;
+}
+
+std::string ioctl_error(const std::string& path, const char* name) {
+  return fmt::format("{}: {}: {}{}", path, name, std::strerror(errno), errno == ENODEV ? " (the device is gone)" : "");
+}
+
+std::string text(const uint8_t* s, size_t n) { return std::string(reinterpret_cast<const char*>(s), strnlen(reinterpret_cast<const char*>(s), n)); }
+
+uint32_t fourcc_for(PixelFormat f) {
+  switch (f) {
+    case PixelFormat::Yuyv: return V4L2_PIX_FMT_YUYV;
+    case PixelFormat::Mjpeg: return V4L2_PIX_FMT_MJPEG;
+    case PixelFormat::Rgb24: return V4L2_PIX_FMT_RGB24;
+    case PixelFormat::Grey: return V4L2_PIX_FMT_GREY;
+  }
+  return 0;
+}
+
+std::vector<V4l2Format> enum_formats(int fd) {
+  std::vector<V4l2Format> out;
+  for (uint32_t i = 0;; ++i) {
+    v4l2_fmtdesc d{};
+    d.index = i;
+    d.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    if (xioctl(fd, VIDIOC_ENUM_FMT, &d) < 0) break;
+    V4l2Format f;
+    f.fourcc = d.pixelformat;
+    f.description = text(d.description, sizeof(d.description));
+    for (uint32_t k = 0;; ++k) {
+      v4l2_frmsizeenum s{};
+      s.index = k;
+      s.pixel_format = d.pixelformat;
+      if (xioctl(fd, VIDIOC_ENUM_FRAMESIZES, &s) < 0 || s.type != V4L2_FRMSIZE_TYPE_DISCRETE) break;
+      f.sizes.emplace_back(static_cast<int>(s.discrete.width), static_cast<int>(s.discrete.height));
+    }
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string fourcc_text(uint32_t f) {
+  std::string s;
+  for (int i = 0; i < 4; ++i) {
+    const char c = static_cast<char>((f >> (8 * i)) & 0xFF);
+    s += (c >= 0x20 && c < 0x7F) ? c : '.';
+  }
+  return s;
+}
+
+std::optional<PixelFormat> pixel_format_of(uint32_t fourcc) {
+  switch (fourcc) {
+    case V4L2_PIX_FMT_YUYV: return PixelFormat::Yuyv;
+    case V4L2_PIX_FMT_MJPEG:
+    case V4L2_PIX_FMT_JPEG: return PixelFormat::Mjpeg;
+    case V4L2_PIX_FMT_RGB24: return PixelFormat::Rgb24;
+    case V4L2_PIX_FMT_GREY: return PixelFormat::Grey;
+  }
+  return std::nullopt;
+}
+
+std::expected<V4l2Info, std::string> query_v4l2(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0)
+    return std::unexpected(fmt::format("{}: open: {}{}", path, std::strerror(errno),
+                                       errno == EACCES ? " (join group video, or install udev/71-pd-camera.rules)" : ""));
+  struct Close {
+    int fd;
+    ~Close() { ::close(fd); }
+  } close_fd{fd};
+  v4l2_capability cap{};
+  if (xioctl(fd, VIDIOC_QUERYCAP, &cap) < 0) return std::unexpected(ioctl_error(path, "VIDIOC_QUERYCAP"));
+  V4l2Info info;
+  info.path = path;
+  info.driver = text(cap.driver, sizeof(cap.driver));
+  info.card = text(cap.card, sizeof(cap.card));
+  info.bus = text(cap.bus_info, sizeof(cap.bus_info));
+  // device_caps describe this node; capabilities the whole physical device.
+  info.capabilities = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
+  info.capture = info.capabilities & V4L2_CAP_VIDEO_CAPTURE;
+  info.streaming = info.capabilities & V4L2_CAP_STREAMING;
+  if (info.capture) info.formats = enum_formats(fd);
+  return info;
+}
+
+std::expected<std::unique_ptr<V4l2Source>, std::string> V4l2Source::open(const std::string& path,
+                                                                       const V4l2Request& request) {
+  auto info = query_v4l2(path);
+  if (!info) return std::unexpected(info.error());
+  if (!info->capture) return std::unexpected(fmt::format("{}: not a video capture device ({}, {})", path, info->driver, info->card));
+  if (!info->streaming) return std::unexpected(fmt::format("{}: cannot stream (no V4L2_CAP_STREAMING)", path));
+  uint32_t chosen = 0;
+  for (PixelFormat want : request.formats) {
+    for (const auto& f : info->formats)
+      if (pixel_format_of(f.fourcc) == want) {
+        chosen = f.fourcc;
+        break;
+      }
+    if (chosen) break;
+  }
+  if (!chosen) {
+    std::string offered;
+    for (const auto& f : info->formats) offered += (offered.empty() ? "" : ", ") + fourcc_text(f.fourcc);
+    return std::unexpected(fmt::format("{}: offers no format this build decodes (it offers {}; we decode YUYV, MJPG, RGB3, GREY)",
+                                       path, offered.empty() ? "none" : offered));
+  }
+  const int fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return std::unexpected(fmt::format("{}: open: {}", path, std::strerror(errno)));
+  std::unique_ptr<V4l2Source> s(new V4l2Source(fd, path));
+
+  v4l2_format fmt{};
+  fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  fmt.fmt.pix.width = static_cast<uint32_t>(request.width);
+  fmt.fmt.pix.height = static_cast<uint32_t>(request.height);
+  fmt.fmt.pix.pixelformat = chosen;
+  fmt.fmt.pix.field = V4L2_FIELD_NONE;
+  if (xioctl(fd, VIDIOC_S_FMT, &fmt) < 0) return std::unexpected(ioctl_error(path, "VIDIOC_S_FMT"));
+  // The driver may adjust any of it: take what it says, not what was asked.
+  auto format = pixel_format_of(fmt.fmt.pix.pixelformat);
+  if (!format)
+    return std::unexpected(fmt::format("{}: VIDIOC_S_FMT: the driver chose {}, which this build does not decode", path,
+                                       fourcc_text(fmt.fmt.pix.pixelformat)));
+  if (fmt.fmt.pix.field != V4L2_FIELD_NONE && fmt.fmt.pix.field != V4L2_FIELD_ANY)
+    return std::unexpected(fmt::format("{}: VIDIOC_S_FMT: interlaced field order {} (progressive needed)", path, fmt.fmt.pix.field));
+  s->width_ = static_cast<int>(fmt.fmt.pix.width);
+  s->height_ = static_cast<int>(fmt.fmt.pix.height);
+  s->stride_ = static_cast<int>(fmt.fmt.pix.bytesperline);
+  s->fourcc_ = fmt.fmt.pix.pixelformat;
+  s->format_ = *format;
+
+  v4l2_requestbuffers req{};
+  req.count = static_cast<uint32_t>(request.buffers);
+  req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  req.memory = V4L2_MEMORY_MMAP;
+  if (xioctl(fd, VIDIOC_REQBUFS, &req) < 0) return std::unexpected(ioctl_error(path, "VIDIOC_REQBUFS"));
+  if (req.count < 2) return std::unexpected(fmt::format("{}: VIDIOC_REQBUFS: only {} buffer(s) granted", path, req.count));
+  for (uint32_t i = 0; i < req.count; ++i) {
+    v4l2_buffer b{};
+    b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    b.memory = V4L2_MEMORY_MMAP;
+    b.index = i;
+    if (xioctl(fd, VIDIOC_QUERYBUF, &b) < 0) return std::unexpected(ioctl_error(path, "VIDIOC_QUERYBUF"));
+    void* p = ::mmap(nullptr, b.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd, b.m.offset);
+    if (p == MAP_FAILED) return std::unexpected(fmt::format("{}: mmap buffer {}: {}", path, i, std::strerror(errno)));
+    s->buffers_.push_back({p, b.length});
+    if (xioctl(fd, VIDIOC_QBUF, &b) < 0) return std::unexpected(ioctl_error(path, "VIDIOC_QBUF"));
+  }
+  v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  if (xioctl(fd, VIDIOC_STREAMON, &type) < 0) return std::unexpected(ioctl_error(path, "VIDIOC_STREAMON"));
+  s->streaming_ = true;
+  return s;
+}
+
+V4l2Source::~V4l2Source() {
+  if (streaming_) {
+    v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    xioctl(fd_, VIDIOC_STREAMOFF, &type);
+  }
+  for (const Mapped& m : buffers_) ::munmap(m.start, m.length);
+  ::close(fd_);
+}
+
+std::expected<std::optional<FrameBuffer>, std::string> V4l2Source::dequeue(std::chrono::milliseconds timeout) {
+  pollfd p{fd_, POLLIN, 0};
+  const int r = ::poll(&p, 1, static_cast<int>(timeout.count()));
+  if (r < 0) return std::unexpected(fmt::format("{}: poll: {}", path_, std::strerror(errno)));
+  if (r == 0) return std::optional<FrameBuffer>{};
+  if (p.revents & (POLLERR | POLLHUP | POLLNVAL))
+    return std::unexpected(fmt::format("{}: disconnected (poll revents 0x{:x})", path_, p.revents));
+  v4l2_buffer b{};
+  b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  b.memory = V4L2_MEMORY_MMAP;
+  if (xioctl(fd_, VIDIOC_DQBUF, &b) < 0) {
+    if (errno == EAGAIN) return std::optional<FrameBuffer>{};
+    return std::unexpected(ioctl_error(path_, "VIDIOC_DQBUF"));
+  }
+  // Whatever happens to this buffer, it goes back to the driver.
+  struct Requeue {
+    int fd;
+    v4l2_buffer* b;
+    ~Requeue() { xioctl(fd, VIDIOC_QBUF, b); }
+  } requeue{fd_, &b};
+  if (b.index >= buffers_.size()) return std::unexpected(fmt::format("{}: VIDIOC_DQBUF: buffer index {} of {}", path_, b.index, buffers_.size()));
+  if (b.flags & V4L2_BUF_FLAG_ERROR) {
+    ++counters_.error_buffers;
+    return std::optional<FrameBuffer>{};
+  }
+  if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) != V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
+    ++counters_.bad_timestamps;
+    return std::unexpected(fmt::format("{}: frame {}: timestamp not from the monotonic clock (flags 0x{:x}); "
+                                       "capture times would not match the arm's", path_, b.sequence, b.flags));
+  }
+  FrameBuffer f;
+  f.width = width_;
+  f.height = height_;
+  f.stride = stride_;
+  f.format = format_;
+  f.sequence = b.sequence;
+  // CLOCK_MONOTONIC is steady_clock's clock on Linux.
+  f.capture_time = TimePoint(std::chrono::seconds(b.timestamp.tv_sec) + std::chrono::microseconds(b.timestamp.tv_usec));
+  f.timestamp_at_end_of_frame = (b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) == V4L2_BUF_FLAG_TSTAMP_SRC_EOF;
+  const size_t used = std::min<size_t>(b.bytesused, buffers_[b.index].length);
+  const auto* data = static_cast<const uint8_t*>(buffers_[b.index].start);
+  f.bytes.assign(data, data + used);
+  ++counters_.frames;
+  return std::optional<FrameBuffer>{std::move(f)};
+}
+
+}  // namespace pd::drivers

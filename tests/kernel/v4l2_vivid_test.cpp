@@ -1,0 +1,131 @@
+// The V4L2 backend against a real kernel: vivid, the kernel's virtual video test driver, in
+// the QEMU guest (the host kernel has no vivid). The backend must find a capture device,
+// negotiate a format and read back what the driver chose, stream mmap buffers with monotonic
+// timestamps and contiguous sequence numbers, and decode every format it takes.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "drivers/camera/camera_driver.h"
+#include "drivers/v4l2/v4l2_source.h"
+
+namespace pd::drivers {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::string vivid_capture_node() {
+  for (int i = 0; i < 8; ++i) {
+    const std::string p = "/dev/video" + std::to_string(i);
+    auto info = query_v4l2(p);
+    if (info && info->driver == "vivid" && info->capture && info->streaming) return p;
+  }
+  return {};
+}
+
+TEST(V4l2OnVivid, QueriesTheDeviceAndItsFormats) {
+  const std::string node = vivid_capture_node();
+  ASSERT_FALSE(node.empty()) << "no vivid capture node";
+  auto info = query_v4l2(node);
+  ASSERT_TRUE(info) << info.error();
+  EXPECT_FALSE(info->card.empty());
+  bool yuyv = false;
+  for (const auto& f : info->formats) yuyv |= fourcc_text(f.fourcc) == "YUYV";
+  EXPECT_TRUE(yuyv);
+}
+
+TEST(V4l2OnVivid, StreamsYuyvWithMonotonicTimestampsAndContiguousSequences) {
+  const std::string node = vivid_capture_node();
+  ASSERT_FALSE(node.empty());
+  V4l2Request req;
+  req.formats = {PixelFormat::Yuyv};
+  auto src = V4l2Source::open(node, req);
+  ASSERT_TRUE(src) << src.error();
+  EXPECT_EQ((*src)->format(), PixelFormat::Yuyv);
+  EXPECT_EQ((*src)->width(), 640);
+  EXPECT_EQ((*src)->height(), 480);
+  EXPECT_GE((*src)->stride(), 640 * 2);
+  EXPECT_GE((*src)->buffer_count(), 2u);
+  CameraDriver cam(**src, 0);
+  std::vector<Frame> frames;
+  for (int i = 0; i < 200 && frames.size() < 12; ++i) {
+    auto f = cam.next(200ms);
+    ASSERT_TRUE(f) << f.error();
+    if (*f) frames.push_back(std::move(**f));
+  }
+  ASSERT_EQ(frames.size(), 12u);
+  const TimePoint now = Clock_t::now();
+  for (size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].image.width, 640);
+    EXPECT_EQ(frames[i].image.pixels.size(), 640u * 480u * 3u);
+    // Capture times are on the steady clock: near now, increasing. (vivid stamps frames on its
+    // ideal timeline, which under the emulated CPU can run ahead of the clock by a few frames.)
+    EXPECT_LT(now - frames[i].capture_time, 5s) << i;
+    EXPECT_GT(now - frames[i].capture_time, -1s) << i;
+    if (i) {
+      EXPECT_GT(frames[i].capture_time, frames[i - 1].capture_time) << i;
+      EXPECT_EQ(frames[i].sequence, frames[i - 1].sequence + 1) << i;
+    }
+  }
+  EXPECT_EQ(cam.counters().dropped, 0u);
+  EXPECT_EQ((*src)->counters().bad_timestamps, 0u);
+  // vivid's test pattern is not one flat colour.
+  const auto& px = frames.back().image.pixels;
+  EXPECT_NE(std::count(px.begin(), px.end(), px[0]), static_cast<long>(px.size()));
+}
+
+TEST(V4l2OnVivid, TakesTheSizeTheDriverChooses) {
+  const std::string node = vivid_capture_node();
+  ASSERT_FALSE(node.empty());
+  V4l2Request req;
+  req.width = 641;   // the webcam input offers discrete sizes only: the driver picks one
+  req.height = 479;
+  auto src = V4l2Source::open(node, req);
+  ASSERT_TRUE(src) << src.error();
+  EXPECT_TRUE((*src)->width() != 641 || (*src)->height() != 479);
+  CameraDriver cam(**src, 0);
+  std::optional<Frame> f;
+  for (int i = 0; i < 50 && !f; ++i) {
+    auto r = cam.next(200ms);
+    ASSERT_TRUE(r) << r.error();
+    if (*r) f = std::move(**r);
+  }
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->image.width, (*src)->width());
+  EXPECT_EQ(f->image.height, (*src)->height());
+}
+
+TEST(V4l2OnVivid, DecodesEveryFormatItOffersThatWeTake) {
+  const std::string node = vivid_capture_node();
+  ASSERT_FALSE(node.empty());
+  auto info = query_v4l2(node);
+  ASSERT_TRUE(info);
+  int tried = 0;
+  for (const auto& fmt : info->formats) {
+    auto pf = pixel_format_of(fmt.fourcc);
+    if (!pf) continue;
+    V4l2Request req;
+    req.formats = {*pf};
+    auto src = V4l2Source::open(node, req);
+    ASSERT_TRUE(src) << fourcc_text(fmt.fourcc) << ": " << src.error();
+    CameraDriver cam(**src, 0);
+    std::optional<Frame> f;
+    for (int i = 0; i < 50 && !f; ++i) {
+      auto r = cam.next(200ms);
+      ASSERT_TRUE(r) << fourcc_text(fmt.fourcc) << ": " << r.error();
+      if (*r) f = std::move(**r);
+    }
+    EXPECT_TRUE(f) << fourcc_text(fmt.fourcc);
+    ++tried;
+  }
+  EXPECT_GE(tried, 2);   // vivid offers YUYV, RGB3 and GREY among others
+}
+
+TEST(V4l2OnVivid, ANodeThatIsNotACaptureDeviceIsRefusedByName) {
+  auto a = V4l2Source::open("/dev/null", {});
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().find("/dev/null: VIDIOC_QUERYCAP"), std::string::npos) << a.error();
+}
+
+}  // namespace
+}  // namespace pd::drivers

@@ -77,6 +77,8 @@ add_test(NAME pd_diag_wam_and_can_on_the_simulated_bus COMMAND bash ${CMAKE_CURR
   $<TARGET_FILE:pd-diag>)
 add_test(NAME pd_diag_hid_on_the_simulated_bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_hid_test.sh
   $<TARGET_FILE:pd-diag>)
+add_test(NAME pd_diag_camera_on_the_simulated_camera COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_camera_test.sh
+  $<TARGET_FILE:pd-diag>)
 add_test(NAME pd_diag_cli_unknown_tool COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
   -DARGS=frobnicate -DEXPECT_RC=2 -DEXPECT_TEXT=frobnicate -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_diag_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>

@@ -9,6 +9,7 @@ namespace pd::diag {
 int can_tool(const std::vector<std::string>& args);
 int wam_tool(const std::vector<std::string>& args);
 int hid_tool(const std::vector<std::string>& args);
+int camera_tool(const std::vector<std::string>& args);
 
 constexpr const char* kCanUsage =
     "  can decode [--json]            candump log lines on stdin -> decoded puck traffic (from, to,\n"
@@ -43,5 +44,10 @@ constexpr const char* kHidUsage =
     "                                 the recording as a virtual device (/dev/uhid, needs root or\n"
     "                                 access to it): other programs see the recorded device\n"
     "  DEVICE: a path (/dev/hidraw3), VVVV:PPPP or VVVV:PPPP:SERIAL\n";
+constexpr const char* kCameraUsage =
+    "  camera list [--json]           V4L2 capture devices: node, driver, card, bus, formats (and sim)\n"
+    "  camera info DEVICE             capabilities, formats and frame sizes\n"
+    "  camera grab DEVICE -n N --out DIR [--size WxH]\n"
+    "                                 N frames as PNG files; DEVICE is /dev/videoN or sim\n";
 
 }  // namespace pd::diag

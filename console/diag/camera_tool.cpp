@@ -1,0 +1,217 @@
+// pd-diag camera: list the V4L2 capture devices, show one's formats and sizes, grab frames to
+// PNG files; on /dev/videoN or on the simulated elbow camera ("sim": the work-bench scene
+// rendered from the arm's home pose, as the mock rig's camera sees it).
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "console/common/cli.h"
+#include "console/diag/diag_tools.h"
+#include "core/geometry/camera_model.h"
+#include "console/sim/rig_config.h"
+#include "core/geometry/pose.h"
+#include "core/render/egl_context.h"
+#include "drivers/camera/camera_driver.h"
+#include "drivers/v4l2/v4l2_source.h"
+#include "mocks/camera/sim_camera_source.h"
+#include "mocks/scene/scene_renderer.h"
+#include "mocks/scene/synthetic_scene.h"
+
+namespace pd::diag {
+namespace {
+
+int usage_error(const std::string& what) {
+  fmt::print(stderr, "pd-diag: camera {}\n", what);
+  return 2;
+}
+int failure(const std::string& what) {
+  fmt::print(stderr, "pd-diag: camera {}\n", what);
+  return 1;
+}
+
+std::string formats_text(const drivers::V4l2Info& i) {
+  std::string s;
+  for (const auto& f : i.formats) s += (s.empty() ? "" : " ") + drivers::fourcc_text(f.fourcc);
+  return s.empty() ? "-" : s;
+}
+
+std::string json_text(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += static_cast<unsigned char>(c) < 0x20 ? '?' : c;
+  }
+  return out + "\"";
+}
+
+int list(bool json) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> nodes;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator("/dev", ec))
+    if (e.path().filename().string().starts_with("video")) nodes.push_back(e.path().string());
+  std::sort(nodes.begin(), nodes.end());
+  int shown = 0;
+  for (const auto& n : nodes) {
+    auto i = drivers::query_v4l2(n);
+    if (!i) {
+      fmt::print(stderr, "pd-diag: camera list: {}\n", i.error());
+      continue;
+    }
+    if (!i->capture) continue;   // output, metadata and m2m nodes are not cameras
+    ++shown;
+    if (json)
+      fmt::print("{{\"device\":{},\"driver\":{},\"card\":{},\"bus\":{},\"streaming\":{},\"formats\":[{}]}}\n",
+                 json_text(n), json_text(i->driver), json_text(i->card), json_text(i->bus), i->streaming,
+                 [&] {
+                   std::string f;
+                   for (const auto& x : i->formats) f += (f.empty() ? "" : ",") + json_text(drivers::fourcc_text(x.fourcc));
+                   return f;
+                 }());
+    else
+      fmt::print("{:<14} {:<10} {:<28} {:<24} {}\n", n, i->driver, i->card, i->bus, formats_text(*i));
+  }
+  fmt::print("{:<14} {:<10} {:<28} {:<24} {}\n", "sim", "pd-mock", "simulated elbow camera", "-", "RGB3");
+  if (!shown && !json) fmt::print(stderr, "pd-diag: camera list: no V4L2 capture devices (only the simulated one)\n");
+  return 0;
+}
+
+int info(const std::string& device) {
+  if (device == "sim") {
+    const auto k = geo::CameraIntrinsics::elbow_camera(640, 480);
+    fmt::print("sim: simulated elbow camera, RGB3 640x480 at 30 Hz, fx {:.1f} fy {:.1f} cx {:.1f} cy {:.1f} "
+               "k1 {:.3f} k2 {:.3f}\n", k.fx, k.fy, k.cx, k.cy, k.k1, k.k2);
+    return 0;
+  }
+  auto i = drivers::query_v4l2(device);
+  if (!i) return failure("info: " + i.error());
+  fmt::print("{}: driver {}, card \"{}\", bus {}\n", device, i->driver, i->card, i->bus);
+  fmt::print("  capabilities 0x{:08x}: capture {}, streaming {}\n", i->capabilities, i->capture ? "yes" : "no",
+             i->streaming ? "yes" : "no");
+  for (const auto& f : i->formats) {
+    std::string sizes;
+    for (const auto& [w, h] : f.sizes) sizes += fmt::format(" {}x{}", w, h);
+    fmt::print("  {} ({}){}{}\n", drivers::fourcc_text(f.fourcc), f.description,
+               drivers::pixel_format_of(f.fourcc) ? "" : " [not decoded by this build]",
+               sizes.empty() ? " sizes: stepwise or continuous" : " sizes:" + sizes);
+  }
+  return 0;
+}
+
+int grab(const std::string& device, int64_t n, const std::string& out_dir, int width, int height) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) return failure(fmt::format("grab: {}: cannot create: {}", out_dir, ec.message()));
+  std::unique_ptr<drivers::FrameSource> source;
+  // The simulated camera: the scene from the mock rig's home view, on a clock that steps a
+  // frame period at a time.
+  SimClock sim_clock;
+  std::unique_ptr<render::EglContext> gl;
+  std::unique_ptr<mocks::SceneRenderer> renderer;
+  const auto scene = mocks::SyntheticScene::workbench();
+  if (device == "sim") {
+    auto context = render::EglContext::create_headless();
+    if (!context) return failure("grab: sim: " + context.error());
+    gl = std::move(*context);
+    auto r = mocks::SceneRenderer::create(scene, geo::CameraIntrinsics::elbow_camera(width, height));
+    if (!r) return failure("grab: sim: " + r.error());
+    renderer = std::move(*r);
+    const geo::Pose home = sim::RigConfig{}.home();   // the mock rig's home view
+    source = std::make_unique<mocks::SimCameraSource>(sim_clock, *renderer, [home] { return home; },
+                                                      mocks::SimCameraConfig{});
+  } else {
+    drivers::V4l2Request req;
+    req.width = width;
+    req.height = height;
+    auto s = drivers::V4l2Source::open(device, req);
+    if (!s) return failure("grab: " + s.error());
+    fmt::print(stderr, "pd-diag: camera grab: {} {}x{} {}\n", device, (*s)->width(), (*s)->height(),
+               drivers::fourcc_text((*s)->fourcc()));
+    source = std::move(*s);
+  }
+  drivers::CameraDriver cam(*source, 0);
+  int64_t got = 0, tries = 0;
+  while (got < n && tries++ < n * 50 + 100) {
+    auto f = cam.next(std::chrono::milliseconds(1000));
+    if (!f) {
+      fmt::print(stderr, "pd-diag: camera grab: {}\n", f.error());
+      if (f.error().find("disconnected") != std::string::npos || f.error().find("gone") != std::string::npos) return 1;
+      continue;
+    }
+    if (!*f) {
+      if (device == "sim") sim_clock.advance_to(sim_clock.now() + std::chrono::milliseconds(34));
+      continue;
+    }
+    const auto& img = (*f)->image;
+    cv::Mat rgb(img.height, img.width, CV_8UC3, const_cast<uint8_t*>(img.pixels.data())), bgr;
+    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+    const std::string path = (fs::path(out_dir) / fmt::format("frame_{:05d}.png", got)).string();
+    if (!cv::imwrite(path, bgr)) return failure(fmt::format("grab: {}: could not write the PNG", path));
+    fmt::print("{} seq {} {}x{}\n", path, (*f)->sequence, img.width, img.height);
+    ++got;
+  }
+  if (got < n) return failure(fmt::format("grab: {}: {} of {} frames", device, got, n));
+  const auto c = cam.counters();
+  if (c.dropped || c.bad_buffers)
+    fmt::print(stderr, "pd-diag: camera grab: {} dropped, {} bad buffers\n", c.dropped, c.bad_buffers);
+  return 0;
+}
+
+}  // namespace
+
+int camera_tool(const std::vector<std::string>& args) {
+  if (args.empty()) return usage_error("needs a command: list, info or grab");
+  const std::string cmd = args[0];
+  if (cmd != "list" && cmd != "info" && cmd != "grab")
+    return usage_error(fmt::format("'{}': unknown command (list, info or grab)", cmd));
+  bool json = false;
+  int64_t n = 1;
+  std::string out;
+  std::pair<int, int> size{640, 480};
+  std::vector<cli::Flag> flags;
+  if (cmd == "list")
+    flags.push_back({"json", false, "", [&](const std::string&) -> std::expected<void, std::string> {
+                       json = true;
+                       return {};
+                     }});
+  if (cmd == "grab") {
+    flags.push_back({"n", true, "", [&](const std::string& v) -> std::expected<void, std::string> {
+                       auto k = cli::parse_int(v, 1, 100000);
+                       if (!k) return std::unexpected(k.error());
+                       n = *k;
+                       return {};
+                     }});
+    flags.push_back({"out", true, "", [&](const std::string& v) -> std::expected<void, std::string> {
+                       if (v.empty()) return std::unexpected(std::string("needs a folder"));
+                       out = v;
+                       return {};
+                     }});
+    flags.push_back({"size", true, "", [&](const std::string& v) -> std::expected<void, std::string> {
+                       auto s = cli::parse_size(v, 16, 8192);
+                       if (!s) return std::unexpected(s.error());
+                       size = *s;
+                       return {};
+                     }});
+  }
+  // `-n N` is the documented spelling (v4l2-ctl's); the parser takes long flags.
+  std::vector<std::string> rest(args.begin() + 1, args.end());
+  for (auto& a : rest)
+    if (a == "-n") a = "--n";
+  auto positional = cli::parse_mixed(rest, flags);
+  if (!positional) {
+    std::string e = positional.error();
+    if (e.starts_with("--n:")) e.erase(0, 1);   // spelt -n
+    return usage_error(fmt::format("{}: {}", cmd, e));
+  }
+  const size_t want = cmd == "list" ? 0 : 1;
+  if (positional->size() != want) return usage_error(fmt::format("{}: expected {}", cmd, want ? "DEVICE (/dev/videoN or sim)" : "no arguments"));
+  if (cmd == "list") return list(json);
+  if (cmd == "info") return info((*positional)[0]);
+  if (out.empty()) return usage_error("grab: --out: needs a folder for the PNG files");
+  return grab((*positional)[0], n, out, size.first, size.second);
+}
+
+}  // namespace pd::diag

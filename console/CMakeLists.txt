@@ -23,4 +23,4 @@ target_link_libraries(pd-sim PRIVATE pd_sim)
 # pd-diag: the same tools on the real bus (SocketCAN) and on the simulated WAM.
 add_executable(pd-diag diag/pd_diag_main.cpp diag/diag_bus.cpp diag/can_tool.cpp diag/wam_tool.cpp
   diag/hid_tool.cpp diag/diag_hid.cpp diag/camera_tool.cpp)
-target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks pd_master_config pd_sim)
+target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks pd_master_config pd_sim pd_calib)

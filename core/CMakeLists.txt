@@ -37,6 +37,10 @@ add_library(pd_carve STATIC carve/carver.cpp)
 target_link_libraries(pd_carve PUBLIC Eigen3::Eigen fmt::fmt PRIVATE CGAL::CGAL)
 target_include_directories(pd_carve PUBLIC ${PROJECT_SOURCE_DIR})
 
+# Camera and hand-eye calibration (OpenCV's calib3d).
+add_library(pd_calib STATIC calib/camera_calibration.cpp)
+target_link_libraries(pd_calib PUBLIC pd_geometry pd_opencv opencv_calib3d fmt::fmt)
+
 add_library(pd_site STATIC
   site/remote_site.cpp
   site/operator_site.cpp)

@@ -9,5 +9,6 @@ add_library(pd_mocks STATIC
   phantom/sim_phantom_bridge.cpp
   scene/synthetic_scene.cpp
   scene/scene_renderer.cpp
-  camera/sim_camera_source.cpp)
+  camera/sim_camera_source.cpp
+  camera/chessboard_view.cpp)
 target_link_libraries(pd_mocks PUBLIC pd_firmware_iface pd_drivers pd_geometry pd_render pd_opencv)

@@ -48,6 +48,9 @@ set(PD_TEST_LIBS pd_site pd_mocks)
 pd_test(remote_site_test integration/remote_site_test.cpp)
 pd_test(master_hid_test integration/master_hid_test.cpp)
 
+set(PD_TEST_LIBS pd_calib pd_mocks)
+pd_test(calibration_test unit/calibration_test.cpp)
+
 set(PD_TEST_LIBS pd_master_config pd_mocks)
 pd_test(master_config_test unit/master_config_test.cpp)
 
@@ -77,8 +80,10 @@ add_test(NAME pd_diag_wam_and_can_on_the_simulated_bus COMMAND bash ${CMAKE_CURR
   $<TARGET_FILE:pd-diag>)
 add_test(NAME pd_diag_hid_on_the_simulated_bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_hid_test.sh
   $<TARGET_FILE:pd-diag>)
+add_executable(make_chessboards support/make_chessboards.cpp)
+target_link_libraries(make_chessboards PRIVATE pd_mocks fmt::fmt)
 add_test(NAME pd_diag_camera_on_the_simulated_camera COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_camera_test.sh
-  $<TARGET_FILE:pd-diag>)
+  $<TARGET_FILE:pd-diag> $<TARGET_FILE:make_chessboards>)
 add_test(NAME pd_diag_cli_unknown_tool COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
   -DARGS=frobnicate -DEXPECT_RC=2 -DEXPECT_TEXT=frobnicate -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_diag_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>

@@ -1,7 +1,11 @@
 // pd-diag camera: list the V4L2 capture devices, show one's formats and sizes, grab frames to
-// PNG files; on /dev/videoN or on the simulated elbow camera ("sim": the work-bench scene
+// PNG files, calibrate the lens from chessboard images and the camera's mount from pose pairs; on /dev/videoN or on the simulated elbow camera ("sim": the work-bench scene
 // rendered from the arm's home pose, as the mock rig's camera sees it).
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
@@ -11,6 +15,7 @@
 #include "console/diag/diag_tools.h"
 #include "core/geometry/camera_model.h"
 #include "console/sim/rig_config.h"
+#include "core/calib/camera_calibration.h"
 #include "core/geometry/pose.h"
 #include "core/render/egl_context.h"
 #include "drivers/camera/camera_driver.h"
@@ -160,18 +165,101 @@ int grab(const std::string& device, int64_t n, const std::string& out_dir, int w
   return 0;
 }
 
+int calibrate(const std::vector<std::string>& files, const std::string& pattern, double square, const std::string& out) {
+  auto board = calib::parse_pattern(pattern, square);
+  if (!board) return usage_error("calibrate: --pattern/--square: " + board.error());
+  std::vector<calib::NamedImage> images;
+  for (const auto& f : files) {
+    cv::Mat m = cv::imread(f, cv::IMREAD_GRAYSCALE);
+    if (m.empty()) return failure(fmt::format("calibrate: {}: not an image OpenCV can read", f));
+    images.push_back({f, m});
+  }
+  auto r = calib::calibrate_camera(images, *board);
+  if (!r) return failure("calibrate: " + r.error());
+  for (const auto& v : r->views)
+    if (v.found) fmt::print("  {}: board found, {:.3f} px\n", v.name, v.rms_px);
+    else fmt::print("  {}: rejected (no {}x{} board found)\n", v.name, board->cols, board->rows);
+  const auto& k = r->intrinsics;
+  fmt::print("{} of {} views, RMS reprojection error {:.3f} px\n", r->used_views(), r->views.size(), r->rms_px);
+  fmt::print("fx {:.2f} fy {:.2f} cx {:.2f} cy {:.2f}  k1 {:.5f} k2 {:.5f} p1 {:.5f} p2 {:.5f} k3 {:.5f}\n", k.fx, k.fy,
+             k.cx, k.cy, k.k1, k.k2, k.p1, k.p2, k.k3);
+  if (auto w = calib::write_opencv_yaml(*r, out); !w) return failure("calibrate: " + w.error());
+  fmt::print("wrote {}\n", out);
+  return 0;
+}
+
+// One pair a line: the arm's T_base_elbow and the board's T_camera_board, each as
+// x y z (m) rx ry rz (rotation vector, rad); '#' starts a comment.
+std::expected<std::pair<std::vector<geo::Pose>, std::vector<geo::Pose>>, std::string> read_pose_pairs(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return std::unexpected(fmt::format("{}: cannot read", path));
+  std::vector<geo::Pose> arm, board;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (const auto h = line.find('#'); h != std::string::npos) line.erase(h);
+    std::istringstream ss(line);
+    std::vector<double> v;
+    double x;
+    while (ss >> x) v.push_back(x);
+    if (v.empty() && ss.eof()) continue;
+    if (!ss.eof() || v.size() != 12 || !std::all_of(v.begin(), v.end(), [](double d) { return std::isfinite(d); }))
+      return std::unexpected(fmt::format("{}: line {}: expected 12 numbers (arm x y z rx ry rz, board x y z rx ry rz)", path, n));
+    auto pose = [&](size_t o) {
+      return geo::make_pose(geo::exp_rotation({v[o + 3], v[o + 4], v[o + 5]}), {v[o], v[o + 1], v[o + 2]});
+    };
+    arm.push_back(pose(0));
+    board.push_back(pose(6));
+  }
+  return std::pair{arm, board};
+}
+
+int handeye(const std::string& path) {
+  auto pairs = read_pose_pairs(path);
+  if (!pairs) return failure("handeye: " + pairs.error());
+  auto r = calib::calibrate_hand_eye(pairs->first, pairs->second);
+  if (!r) return failure(fmt::format("handeye: {}: {}", path, r.error()));
+  const geo::Vec3 t = r->T_elbow_camera.translation();
+  const geo::Vec3 w = geo::log_rotation(r->T_elbow_camera.linear());
+  fmt::print("T_elbow_camera: t {:.5f} {:.5f} {:.5f} m  rotation vector {:.6f} {:.6f} {:.6f} rad ({:.3f} deg)\n", t.x(),
+             t.y(), t.z(), w.x(), w.y(), w.z(), w.norm() * 180.0 / 3.14159265358979323846);
+  fmt::print("residual: {:.3f} mm, {:.4f} deg over {} pairs (the board's world pose as each pair sees it)\n",
+             r->residual_mm, r->residual_deg, pairs->first.size());
+  return 0;
+}
+
 }  // namespace
 
 int camera_tool(const std::vector<std::string>& args) {
   if (args.empty()) return usage_error("needs a command: list, info or grab");
   const std::string cmd = args[0];
-  if (cmd != "list" && cmd != "info" && cmd != "grab")
-    return usage_error(fmt::format("'{}': unknown command (list, info or grab)", cmd));
+  if (cmd != "list" && cmd != "info" && cmd != "grab" && cmd != "calibrate" && cmd != "handeye")
+    return usage_error(fmt::format("'{}': unknown command (list, info, grab, calibrate or handeye)", cmd));
   bool json = false;
   int64_t n = 1;
   std::string out;
   std::pair<int, int> size{640, 480};
+  std::string pattern;
+  double square = 0;
   std::vector<cli::Flag> flags;
+  if (cmd == "calibrate") {
+    flags.push_back({"pattern", true, "", [&](const std::string& v) -> std::expected<void, std::string> {
+                       pattern = v;
+                       return {};
+                     }});
+    flags.push_back({"square", true, "", [&](const std::string& v) -> std::expected<void, std::string> {
+                       auto d = cli::parse_double(v, 1e-4, 1.0);
+                       if (!d) return std::unexpected(d.error());
+                       square = *d;
+                       return {};
+                     }});
+    flags.push_back({"out", true, "", [&](const std::string& v) -> std::expected<void, std::string> {
+                       if (v.empty()) return std::unexpected(std::string("needs a file"));
+                       out = v;
+                       return {};
+                     }});
+  }
   if (cmd == "list")
     flags.push_back({"json", false, "", [&](const std::string&) -> std::expected<void, std::string> {
                        json = true;
@@ -205,6 +293,17 @@ int camera_tool(const std::vector<std::string>& args) {
     std::string e = positional.error();
     if (e.starts_with("--n:")) e.erase(0, 1);   // spelt -n
     return usage_error(fmt::format("{}: {}", cmd, e));
+  }
+  if (cmd == "calibrate") {
+    if (pattern.empty()) return usage_error("calibrate: --pattern: needs chessboard:COLSxROWS");
+    if (square == 0) return usage_error("calibrate: --square: needs the square size in metres");
+    if (out.empty()) return usage_error("calibrate: --out: needs the YAML file to write");
+    if (positional->empty()) return usage_error("calibrate: expected IMAGES...");
+    return calibrate(*positional, pattern, square, out);
+  }
+  if (cmd == "handeye") {
+    if (positional->size() != 1) return usage_error("handeye: expected POSES_FILE");
+    return handeye((*positional)[0]);
   }
   const size_t want = cmd == "list" ? 0 : 1;
   if (positional->size() != want) return usage_error(fmt::format("{}: expected {}", cmd, want ? "DEVICE (/dev/videoN or sim)" : "no arguments"));

@@ -48,6 +48,10 @@ constexpr const char* kCameraUsage =
     "  camera list [--json]           V4L2 capture devices: node, driver, card, bus, formats (and sim)\n"
     "  camera info DEVICE             capabilities, formats and frame sizes\n"
     "  camera grab DEVICE -n N --out DIR [--size WxH]\n"
-    "                                 N frames as PNG files; DEVICE is /dev/videoN or sim\n";
+    "                                 N frames as PNG files; DEVICE is /dev/videoN or sim\n"
+    "  camera calibrate --pattern chessboard:COLSxROWS --square M --out cam.yml IMAGES...\n"
+    "                                 intrinsics and distortion (OpenCV YAML), RMS and per-view errors\n"
+    "  camera handeye POSES            T_elbow_camera from lines of arm and board poses\n"
+    "                                 (x y z rx ry rz each: metres, rotation vector) and its residual\n";
 
 }  // namespace pd::diag

@@ -135,7 +135,7 @@ void RemoteSite::camera_tick() {
   }
   if (!*f) return;
   const drivers::Frame& frame = **f;
-  const auto pose = camera_pose_at(frame.capture_time);
+  const auto pose = camera_pose_at(frame.capture_time - config_.camera_latency);
   if (!pose) return;
   link::msg::Envelope e;
   auto* m = e.mutable_frame();

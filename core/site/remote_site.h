@@ -20,6 +20,9 @@ struct RemoteConfig {
   teleop::PoseLimits limits;
   Duration arm_state_period = std::chrono::milliseconds(100);
   Duration command_timeout = std::chrono::milliseconds(500);  // no command for this long: hold
+  // How long before its timestamp a frame was exposed (a camera that stamps the end of the
+  // frame, a known exposure delay): the pose is taken at capture_time - camera_latency.
+  Duration camera_latency{};
 };
 
 struct RemoteCounters {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/geometry/arm_kinematics.h"
 #include "core/link/sim_link.h"
@@ -78,6 +79,39 @@ TEST_F(RemoteSiteTest, AFastStepIsCarriedOutWithinTheCameraSpeedLimits) {
   const geo::Pose reached = kin.camera_pose(arm.q());
   EXPECT_LT((reached.translation() - target.translation()).norm(), 0.005);
   EXPECT_LT(geo::rotation_angle(reached.linear(), target.linear()), 0.01);
+}
+
+TEST_F(RemoteSiteTest, TheCameraPoseAtACaptureTimeIsWithinAMillimetreAt30CmPerSecond) {
+  geo::Pose target = home;
+  target.translation() += geo::Vec3(0.4, 0.0, 0.0);   // far: the limiter holds 30 cm/s on the way
+  std::vector<std::pair<TimePoint, geo::Pose>> truth;   // the arm's true camera pose, every 1 ms
+  const TimePoint t0 = clock.now();
+  double worst = 0, speed = 0;
+  int checked = 0;
+  for (int k = 1; k <= 1500; ++k) {
+    clock.advance_to(t0 + k * std::chrono::milliseconds(1));
+    arm.step(0.001);
+    if (k % 10 == 0) command(link::to_msg(target));
+    if (k % 2 == 0) remote->control_tick(0.002);
+    truth.emplace_back(clock.now(), kin.camera_pose(arm.q()));
+    // A frame captured 33.3 ms before "now" at an instant between two control cycles, as a
+    // camera's timestamps fall: the site's pose for it against the truth at that instant.
+    if (k > 600 && k % 33 == 0) {
+      const TimePoint capture = clock.now() - std::chrono::microseconds(33333);
+      const size_t i = static_cast<size_t>(std::chrono::duration_cast<std::chrono::milliseconds>(capture - t0).count()) - 1;
+      const double u = seconds(capture - truth[i].first) / 0.001;
+      const geo::Pose expected = geo::interpolate(truth[i].second, truth[i + 1].second, u);
+      auto got = remote->camera_pose_at(capture);
+      ASSERT_TRUE(got);
+      worst = std::max(worst, (got->translation() - expected.translation()).norm());
+      speed = std::max(speed, (truth[i + 1].second.translation() - truth[i].second.translation()).norm() / 0.001);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 20);
+  EXPECT_GT(speed, 0.25);     // the arm was moving at about 30 cm/s
+  EXPECT_LT(worst, 0.001);    // and the pose at capture time is within 1 mm
+  std::printf("pose at capture time: worst %.3f mm over %d frames at up to %.0f mm/s\n", worst * 1e3, checked, speed * 1e3);
 }
 
 TEST_F(RemoteSiteTest, BrokenPosesAreRejectedAndNothingMoves) {

@@ -82,6 +82,11 @@ std::optional<PixelFormat> pixel_format_of(uint32_t fourcc) {
   return std::nullopt;
 }
 
+std::string resolve_v4l2_name(const std::string& name) {
+  if (name.find('/') != std::string::npos) return name;
+  return "/dev/v4l/by-id/" + name;   // a udev symlink to the current /dev/videoN
+}
+
 std::expected<V4l2Info, std::string> query_v4l2(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0)

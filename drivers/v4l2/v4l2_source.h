@@ -44,6 +44,10 @@ std::optional<PixelFormat> pixel_format_of(uint32_t fourcc);
 // What a device is and offers, without streaming.
 std::expected<V4l2Info, std::string> query_v4l2(const std::string& path);
 
+// A device named by its /dev/v4l/by-id name (stable across replugging; resolved at each open),
+// or a /dev/videoN path as it is.
+std::string resolve_v4l2_name(const std::string& name);
+
 class V4l2Source final : public FrameSource {
  public:
   static std::expected<std::unique_ptr<V4l2Source>, std::string> open(const std::string& path, const V4l2Request& request);

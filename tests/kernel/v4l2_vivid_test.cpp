@@ -4,8 +4,14 @@
 // timestamps and contiguous sequence numbers, and decode every format it takes.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <linux/videodev2.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
+
 #include <filesystem>
 
+#include "drivers/camera/camera_connection.h"
 #include "drivers/camera/camera_driver.h"
 #include "drivers/v4l2/v4l2_source.h"
 
@@ -119,6 +125,65 @@ TEST(V4l2OnVivid, DecodesEveryFormatItOffersThatWeTake) {
     ++tried;
   }
   EXPECT_GE(tried, 2);   // vivid offers YUYV, RGB3 and GREY among others
+}
+
+// Presses one of vivid's test controls, found by name (their ids are vivid-private).
+bool press_vivid_control(const std::string& node, const std::string& name) {
+  const int fd = ::open(node.c_str(), O_RDWR | O_NONBLOCK);
+  if (fd < 0) return false;
+  bool done = false;
+  v4l2_query_ext_ctrl q{};
+  q.id = V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND;
+  while (::ioctl(fd, VIDIOC_QUERY_EXT_CTRL, &q) == 0) {
+    if (name == q.name) {
+      v4l2_control c{q.id, 1};
+      done = ::ioctl(fd, VIDIOC_S_CTRL, &c) == 0;
+      break;
+    }
+    q.id |= V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND;
+  }
+  ::close(fd);
+  return done;
+}
+
+TEST(V4l2OnVivid, ErrorBuffersAreSkippedAndADisconnectIsReportedAndReopened) {
+  const std::string node = vivid_capture_node();
+  ASSERT_FALSE(node.empty());
+  SteadyClock clock;
+  V4l2Source* current = nullptr;
+  CameraConnection connection(
+      [&]() -> std::expected<std::unique_ptr<FrameSource>, std::string> {
+        auto s = V4l2Source::open(node, {});
+        if (!s) return std::unexpected(s.error());
+        current = s->get();
+        return std::unique_ptr<FrameSource>(std::move(*s));
+      },
+      node, clock, 100ms);
+  CameraDriver cam(connection, 0);
+  auto frames_for = [&](int n, std::vector<std::string>* errors) {
+    int got = 0;
+    for (int i = 0; i < 100 && got < n; ++i) {
+      auto f = cam.next(100ms);
+      if (!f) {
+        if (errors) errors->push_back(f.error());
+        continue;
+      }
+      got += f->has_value();
+    }
+    return got;
+  };
+  ASSERT_EQ(frames_for(3, nullptr), 3);
+  ASSERT_TRUE(press_vivid_control(node, "Inject V4L2_BUF_FLAG_ERROR"));
+  ASSERT_EQ(frames_for(4, nullptr), 4);
+  EXPECT_GE(current->counters().error_buffers, 1u);
+  // vivid's Disconnect acts as an unplugged USB device until every handle is closed.
+  ASSERT_TRUE(press_vivid_control(node, "Disconnect"));
+  std::vector<std::string> errors;
+  EXPECT_GE(frames_for(3, &errors), 3) << (errors.empty() ? "" : errors.front());
+  ASSERT_GE(errors.size(), 1u);
+  EXPECT_NE(errors.front().find("disconnected"), std::string::npos) << errors.front();
+  EXPECT_EQ(connection.counters().disconnects, 1u);
+  EXPECT_EQ(connection.counters().connects, 2u);
 }
 
 TEST(V4l2OnVivid, ANodeThatIsNotACaptureDeviceIsRefusedByName) {

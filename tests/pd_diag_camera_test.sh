@@ -47,5 +47,6 @@ expect_rc 1 "/dev/null: VIDIOC_QUERYCAP" camera info /dev/null
 expect_rc 2 "-n: 0 is outside" camera grab sim -n 0 --out "$tmp/x"
 expect_rc 2 "--out" camera grab sim -n 1
 expect_rc 2 "expected DEVICE" camera info
+expect_rc 1 "not a /dev/videoN node" camera udev-rule /dev/null
 expect_rc 2 "unknown command" camera snap
 echo "pd-diag camera: all good"

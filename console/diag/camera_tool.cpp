@@ -234,8 +234,8 @@ int handeye(const std::string& path) {
 int camera_tool(const std::vector<std::string>& args) {
   if (args.empty()) return usage_error("needs a command: list, info or grab");
   const std::string cmd = args[0];
-  if (cmd != "list" && cmd != "info" && cmd != "grab" && cmd != "calibrate" && cmd != "handeye")
-    return usage_error(fmt::format("'{}': unknown command (list, info, grab, calibrate or handeye)", cmd));
+  if (cmd != "list" && cmd != "info" && cmd != "grab" && cmd != "calibrate" && cmd != "handeye" && cmd != "udev-rule")
+    return usage_error(fmt::format("'{}': unknown command (list, info, grab, calibrate, handeye or udev-rule)", cmd));
   bool json = false;
   int64_t n = 1;
   std::string out;
@@ -300,6 +300,13 @@ int camera_tool(const std::vector<std::string>& args) {
     if (out.empty()) return usage_error("calibrate: --out: needs the YAML file to write");
     if (positional->empty()) return usage_error("calibrate: expected IMAGES...");
     return calibrate(*positional, pattern, square, out);
+  }
+  if (cmd == "udev-rule") {
+    if (positional->size() != 1) return usage_error("udev-rule: expected DEVICE (/dev/videoN)");
+    auto rule = drivers::camera_udev_rule((*positional)[0]);
+    if (!rule) return failure("udev-rule: " + rule.error());
+    fmt::print("{}", *rule);
+    return 0;
   }
   if (cmd == "handeye") {
     if (positional->size() != 1) return usage_error("handeye: expected POSES_FILE");

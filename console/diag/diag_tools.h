@@ -52,6 +52,7 @@ constexpr const char* kCameraUsage =
     "  camera calibrate --pattern chessboard:COLSxROWS --square M --out cam.yml IMAGES...\n"
     "                                 intrinsics and distortion (OpenCV YAML), RMS and per-view errors\n"
     "  camera handeye POSES            T_elbow_camera from lines of arm and board poses\n"
-    "                                 (x y z rx ry rz each: metres, rotation vector) and its residual\n";
+    "                                 (x y z rx ry rz each: metres, rotation vector) and its residual\n"
+    "  camera udev-rule DEVICE        a udev rule naming this USB camera /dev/pd-camera (group video)\n";
 
 }  // namespace pd::diag

@@ -9,6 +9,8 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 
 #include <fmt/format.h>
 
@@ -80,6 +82,44 @@ std::optional<PixelFormat> pixel_format_of(uint32_t fourcc) {
     case V4L2_PIX_FMT_GREY: return PixelFormat::Grey;
   }
   return std::nullopt;
+}
+
+std::expected<std::string, std::string> camera_udev_rule(const std::string& node, const std::string& sysfs_root) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path real = fs::exists(node, ec) ? fs::canonical(node, ec) : fs::path(node);
+  const std::string name = real.filename().string();
+  if (!name.starts_with("video")) return std::unexpected(fmt::format("{}: not a /dev/videoN node", node));
+  fs::path dir = fs::canonical(fs::path(sysfs_root) / "class/video4linux" / name / "device", ec);
+  if (ec) return std::unexpected(fmt::format("{}: no {} in sysfs", node, (fs::path(sysfs_root) / "class/video4linux" / name).string()));
+  auto read = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::string v;
+    std::getline(in, v);
+    while (!v.empty() && (v.back() == '\n' || v.back() == ' ')) v.pop_back();
+    return v;
+  };
+  // The USB device is the first ancestor with idVendor (the node hangs off an interface).
+  for (int up = 0; up < 6 && !dir.empty() && dir != dir.root_path(); ++up, dir = dir.parent_path()) {
+    if (!fs::exists(dir / "idVendor") || !fs::exists(dir / "idProduct")) continue;
+    const std::string vid = read(dir / "idVendor"), pid = read(dir / "idProduct");
+    const std::string serial = fs::exists(dir / "serial") ? read(dir / "serial") : "";
+    const std::string product = fs::exists(dir / "product") ? read(dir / "product") : "camera";
+    auto hex4 = [](const std::string& h) { return h.size() == 4 && h.find_first_not_of("0123456789abcdef") == std::string::npos; };
+    if (!hex4(vid) || !hex4(pid)) return std::unexpected(fmt::format("{}: unreadable USB ids '{}:{}'", node, vid, pid));
+    const bool safe_serial = !serial.empty() && serial.find_first_of("\"*?[]\\") == std::string::npos;
+    return fmt::format(
+        "# The elbow camera, {} ({}:{}{}), as /dev/pd-camera for group video.\n"
+        "# Written by pd-diag camera udev-rule {}. Install:\n"
+        "#   pd-diag camera udev-rule {} | sudo tee /etc/udev/rules.d/71-pd-camera.rules\n"
+        "#   sudo udevadm control --reload && sudo udevadm trigger\n"
+        "SUBSYSTEM==\"video4linux\", ATTRS{{idVendor}}==\"{}\", ATTRS{{idProduct}}==\"{}\", {}ATTR{{index}}==\"0\", "
+        "SYMLINK+=\"pd-camera\", GROUP=\"video\", MODE=\"0660\"\n",
+        product, vid, pid, safe_serial ? ", serial " + serial : "", node, node, vid, pid,
+        safe_serial ? fmt::format("ATTRS{{serial}}==\"{}\", ", serial) : "");
+  }
+  return std::unexpected(fmt::format("{}: not a USB camera (no USB device above {} in sysfs); name it by its "
+                                     "driver instead", node, fs::canonical(fs::path(sysfs_root) / "class/video4linux" / name / "device", ec).string()));
 }
 
 std::string resolve_v4l2_name(const std::string& name) {

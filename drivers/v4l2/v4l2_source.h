@@ -44,6 +44,10 @@ std::optional<PixelFormat> pixel_format_of(uint32_t fourcc);
 // What a device is and offers, without streaming.
 std::expected<V4l2Info, std::string> query_v4l2(const std::string& path);
 
+// A udev rule that names this USB camera /dev/pd-camera (by vendor, product and serial when it
+// has one) and gives group video access; fails for devices that are not on USB, naming why.
+std::expected<std::string, std::string> camera_udev_rule(const std::string& node, const std::string& sysfs_root = "/sys");
+
 // A device named by its /dev/v4l/by-id name (stable across replugging; resolved at each open),
 // or a /dev/videoN path as it is.
 std::string resolve_v4l2_name(const std::string& name);

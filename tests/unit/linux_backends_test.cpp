@@ -6,9 +6,11 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "drivers/can/socketcan_bus.h"
 #include "drivers/hid/hidapi_backend.h"
+#include "drivers/v4l2/v4l2_source.h"
 
 namespace pd::drivers {
 namespace {
@@ -74,6 +76,39 @@ TEST(HidapiBackend, TheSysfsDescriptorIsLookedUpOnlyForHidrawNodes) {
   auto b = read_sysfs_report_descriptor("/dev/hidraw97");
   ASSERT_FALSE(b);
   EXPECT_NE(b.error().find("/sys/class/hidraw/hidraw97/device/report_descriptor"), std::string::npos) << b.error();
+}
+
+TEST(CameraUdevRule, NamesAUsbCameraByItsIdsAndSerial) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / ("pd_sysfs_" + std::to_string(::getpid()));
+  struct Remove {
+    fs::path p;
+    ~Remove() { fs::remove_all(p); }
+  } remove_root{root};
+  // sysfs as the kernel lays it out: the node's device is a USB interface under the USB device.
+  const fs::path usb = root / "devices/pci0000:00/0000:00:14.0/usb1/1-2";
+  fs::create_directories(usb / "1-2:1.0/video4linux/video0");
+  auto put = [](const fs::path& p, const std::string& v) { std::ofstream(p) << v << "\n"; };
+  put(usb / "idVendor", "046d");
+  put(usb / "idProduct", "0825");
+  put(usb / "serial", "A1B2C3");
+  put(usb / "product", "C270 HD WEBCAM");
+  fs::create_directories(root / "class/video4linux/video0");
+  fs::create_directory_symlink(usb / "1-2:1.0", root / "class/video4linux/video0/device");
+  auto rule = camera_udev_rule("/dev/video0", root.string());
+  ASSERT_TRUE(rule) << rule.error();
+  EXPECT_NE(rule->find("SUBSYSTEM==\"video4linux\", ATTRS{idVendor}==\"046d\", ATTRS{idProduct}==\"0825\", "
+                       "ATTRS{serial}==\"A1B2C3\", ATTR{index}==\"0\", SYMLINK+=\"pd-camera\", GROUP=\"video\", MODE=\"0660\"\n"),
+            std::string::npos) << *rule;
+  EXPECT_NE(rule->find("C270 HD WEBCAM (046d:0825, serial A1B2C3)"), std::string::npos) << *rule;
+  // Not on USB (vivid, a CSI sensor): refused, saying why.
+  fs::create_directories(root / "devices/platform/vivid.0/video4linux/video1");
+  fs::create_directories(root / "class/video4linux/video1");
+  fs::create_directory_symlink(root / "devices/platform/vivid.0", root / "class/video4linux/video1/device");
+  auto no = camera_udev_rule("/dev/video1", root.string());
+  ASSERT_FALSE(no);
+  EXPECT_NE(no.error().find("not a USB camera"), std::string::npos) << no.error();
+  EXPECT_NE(camera_udev_rule("/dev/null", root.string()).error().find("not a /dev/videoN node"), std::string::npos);
 }
 
 }  // namespace

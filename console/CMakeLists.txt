@@ -20,6 +20,10 @@ target_include_directories(pd_sim PUBLIC ${PROJECT_SOURCE_DIR})
 add_executable(pd-sim sim/pd_sim_main.cpp)
 target_link_libraries(pd-sim PRIVATE pd_sim)
 
+# pd-mockd: the mock WAM served on a real CAN interface, as its own process.
+add_executable(pd-mockd mockd/pd_mockd_main.cpp)
+target_link_libraries(pd-mockd PRIVATE pd_cli pd_linux_backends pd_mocks)
+
 # pd-diag: the same tools on the real bus (SocketCAN) and on the simulated WAM.
 add_executable(pd-diag diag/pd_diag_main.cpp diag/diag_bus.cpp diag/can_tool.cpp diag/wam_tool.cpp
   diag/hid_tool.cpp diag/diag_hid.cpp diag/camera_tool.cpp)

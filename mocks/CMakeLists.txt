@@ -4,6 +4,7 @@ add_library(pd_mocks STATIC
   wam/sim_puck.cpp
   wam/sim_safety_puck.cpp
   wam/sim_arm.cpp
+  wam/puck_server.cpp
   hid/sim_hid_peripheral.cpp
   hid/sim_spacemouse.cpp
   phantom/sim_phantom_bridge.cpp

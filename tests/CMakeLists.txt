@@ -84,6 +84,13 @@ add_executable(make_chessboards support/make_chessboards.cpp)
 target_link_libraries(make_chessboards PRIVATE pd_mocks fmt::fmt)
 add_test(NAME pd_diag_camera_on_the_simulated_camera COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_camera_test.sh
   $<TARGET_FILE:pd-diag> $<TARGET_FILE:make_chessboards>)
+# pd-mockd: usage errors exit 2 naming the flag; an interface that is not there exits 1 naming it.
+add_test(NAME pd_mockd_cli_needs_a_bus COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-mockd>
+  -DARGS= -DEXPECT_RC=2 -DEXPECT_TEXT=--bus -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_mockd_cli_bad_arm COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-mockd>
+  -DARGS=--bus\;socketcan:vcan0\;--arm\;wam5 -DEXPECT_RC=2 -DEXPECT_TEXT=--arm -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_mockd_missing_interface COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-mockd>
+  -DARGS=--bus\;socketcan:pdnocan0 -DEXPECT_RC=1 -DEXPECT_TEXT=pdnocan0 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_diag_cli_unknown_tool COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
   -DARGS=frobnicate -DEXPECT_RC=2 -DEXPECT_TEXT=frobnicate -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_diag_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
@@ -101,9 +108,16 @@ target_link_libraries(kernel_hidapi_test PRIVATE GTest::gtest_main pd_linux_back
 add_executable(kernel_v4l2_test kernel/v4l2_vivid_test.cpp)
 target_link_libraries(kernel_v4l2_test PRIVATE GTest::gtest_main pd_linux_backends)
 add_test(NAME kernel_vm_socketcan_hidapi_and_v4l2
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 300
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 300 tool:$<TARGET_FILE:pd-mockd>
     $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test> $<TARGET_FILE:kernel_v4l2_test>)
 set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 450 COST 5000)
+# The harness must fail when a guest test fails.
+add_executable(kernel_harness_canary_test kernel/harness_canary_test.cpp)
+target_link_libraries(kernel_harness_canary_test PRIVATE GTest::gtest_main)
+add_test(NAME kernel_vm_reports_a_failing_guest_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 120
+    $<TARGET_FILE:kernel_harness_canary_test>)
+set_tests_properties(kernel_vm_reports_a_failing_guest_test PROPERTIES WILL_FAIL TRUE TIMEOUT 300 COST 4000)
 
 # libFuzzer targets for the frame, candump and error-frame decoders and the WAM driver's
 # cycle, built with clang (Debian's clang-19) and run for a bounded time.

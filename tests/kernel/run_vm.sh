@@ -4,7 +4,9 @@
 # folder), builds an initramfs (busybox, the CAN, HID and video modules, the binaries and the libraries
 # ldd lists), boots it with TCG, streams the guest's console, and exits with the guests'
 # tests' status. A guest that hangs is killed after a bound; anything missing fails loudly.
-#   tests/kernel/run_vm.sh BUILD_DIR TIMEOUT_S TEST_BINARY...
+#   tests/kernel/run_vm.sh BUILD_DIR TIMEOUT_S [tool:PROGRAM]... TEST_BINARY...
+# tool:PROGRAM goes to the guest's /tools (with its libraries) for the tests to run; it is not
+# itself a test. At the end the guests' gtest results are summed up in CTest's words.
 set -euo pipefail
 build=$(realpath "$1") bound=$2
 shift 2
@@ -13,6 +15,9 @@ mkdir -p "$work"
 need() { command -v "$1" >/dev/null || { echo "run_vm: $1 not found (scripts/setup.sh deps installs it)"; exit 1; }; }
 for t in qemu-system-x86_64 busybox cpio depmod modprobe apt-cache apt-get dpkg gzip; do need "$t"; done
 
+# The kernel and the base archive are shared by concurrent runs: built once, under a lock.
+exec 9>"$work/.lock"
+flock 9
 # The kernel: the version Debian's linux-image-amd64 points at, unpacked once.
 pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}')
 [[ -n $pkg ]] || { echo "run_vm: apt knows no linux-image-amd64 (apt-get update?)"; exit 1; }
@@ -49,13 +54,18 @@ if [[ ! -f $base ]]; then
   rm -rf "$root"
 fi
 
+flock -u 9
+
+# This run's files: its own folder, so that runs can go side by side.
+run=$(mktemp -d "$work/run.XXXXXX")
 # The test archive: the binaries, their libraries, and /init.
 root=$(mktemp -d)
-trap 'rm -rf "$root"' EXIT
-mkdir -p "$root/tests"
-for bin in "$@"; do
+trap 'rm -rf "$root" "$run"' EXIT
+mkdir -p "$root/tests" "$root/tools"
+for arg in "$@"; do
+  bin=${arg#tool:}
   [[ -x $bin ]] || { echo "run_vm: $bin: not an executable"; exit 1; }
-  cp "$bin" "$root/tests/"
+  if [[ $arg == tool:* ]]; then cp "$bin" "$root/tools/"; else cp "$bin" "$root/tests/"; fi
   for lib in $(ldd "$bin" | awk '/=>/ {print $3} /^\t\// {print $1}'); do
     mkdir -p "$root$(dirname "$lib")"
     cp -L "$lib" "$root$lib"
@@ -79,19 +89,31 @@ echo "PD-VM-RESULT $rc"
 poweroff -f
 INIT
 chmod +x "$root/init"
-(cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) > "$work/tests.cpio.gz"
-cat "$base" "$work/tests.cpio.gz" > "$work/initrd.img"
+(cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) > "$run/tests.cpio.gz"
+cat "$base" "$run/tests.cpio.gz" > "$run/initrd.img"
 
-log="$work/console.log"
+log="$run/console.log"
 echo "run_vm: booting $ver (TCG), console in $log"
 set +e
 timeout "$bound" qemu-system-x86_64 -accel tcg -m 1024 -smp 2 -nographic -no-reboot \
-  -kernel "$kdir/boot/vmlinuz-$ver" -initrd "$work/initrd.img" \
+  -kernel "$kdir/boot/vmlinuz-$ver" -initrd "$run/initrd.img" \
   -append "console=ttyS0 panic=-1 quiet loglevel=3" > "$log" 2>&1
 q=$?
 set -e
+cp "$log" "$work/console-$(basename "${@: -1}").log" 2>/dev/null || true
 grep -v "^\s*$" "$log" | grep -vE "^\[ *[0-9.]+\]" || true
 if (( q == 124 )); then echo "run_vm: the guest did not finish within ${bound}s"; exit 1; fi
 result=$(grep -a "PD-VM-RESULT" "$log" | tail -1 | awk '{print $2}' | tr -d '\r')
 [[ -n $result ]] || { echo "run_vm: the guest ended without a result (qemu exit $q)"; exit 1; }
+# CTest's summary over the guests' gtest results.
+passed=$(grep -a -oE "^\[  PASSED  \] [0-9]+ test" "$log" | awk '{s += $4} END {print s + 0}')
+failed=$(grep -a -cE "^\[  FAILED  \] [A-Za-z].*\(" "$log" || true)
+total=$((passed + failed))
+if (( total > 0 )); then
+  echo "run_vm: $(( 100 * passed / total ))% tests passed, $failed tests failed out of $total (in the guest)"
+  grep -a -E "^\[  FAILED  \] [A-Za-z].*\(" "$log" | sed 's/^/run_vm:   /' || true
+else
+  echo "run_vm: no test results in the guest's console"
+  exit 1
+fi
 exit "$result"

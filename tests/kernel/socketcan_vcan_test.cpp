@@ -5,13 +5,20 @@
 
 #include "tests/support/can_frames.h"
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <thread>
 
 #include "drivers/can/socketcan_bus.h"
 #include "drivers/wam/wam_driver.h"
+#include "firmware_iface/candump.h"
 #include "firmware_iface/puck_protocol.h"
+#include "firmware_iface/puck_traffic.h"
+#include "mocks/wam/puck_server.h"
 #include "mocks/wam/sim_arm.h"
 
 namespace pd {
@@ -124,24 +131,13 @@ TEST(VcanSocketCan, AReaderThatFallsBehindCountsTheKernelsDrops) {
   EXPECT_EQ(b->counters().rx_overflows, static_cast<uint64_t>(sent - got)) << "sent " << sent << ", read " << got;
 }
 
-// The simulated pucks on the far side of vcan0: every frame another socket sends reaches
-// them; their replies go back onto vcan0.
+// The simulated pucks on the far side of vcan0, served from another socket (the loop
+// pd-mockd runs).
 class PuckBridge {
  public:
   PuckBridge() : arm_(mocks::SimArmSpec::wam4(), &clock_, false), bus_(open()) {
     if (!bus_) return;
-    thread_ = std::thread([this] {
-      while (!stop_) {
-        arm_.advance_to(clock_.now());   // keep the physics current, not a second behind
-        auto rx = bus_->receive(std::chrono::milliseconds(2));
-        if (!rx || !*rx) continue;
-        (void)arm_.bus().send(**rx);
-        while (auto reply = arm_.bus().receive(std::chrono::microseconds(0))) {
-          if (!*reply) break;
-          (void)bus_->send(**reply);
-        }
-      }
-    });
+    thread_ = std::thread([this] { mocks::serve_pucks(*bus_, arm_, clock_, stop_); });
   }
   ~PuckBridge() {
     stop_ = true;
@@ -189,6 +185,76 @@ TEST(VcanWam, TheDriverWakesProbesAndCyclesThroughTheKernel) {
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(wam.state().q[i], rest[i], 0.01);
   EXPECT_GE(bus->counters().rx_frames, 400u);   // four positions a cycle, and the probe
   ASSERT_TRUE(wam.deactivate());
+}
+
+// The mock arm as its own process (pd-mockd, copied into the guest's /tools), the driver in this
+// one: the traffic goes through the kernel between processes as on the rig. A third socket
+// records it all as candump -L lines, which must parse back to the same frames and decode as
+// puck traffic, line for line.
+TEST(VcanWam, TheDriverAgainstPdMockdInAnotherProcessAndTheTrafficAsCandump) {
+  const char* mockd = "/tools/pd-mockd";
+  ASSERT_EQ(::access(mockd, X_OK), 0) << mockd << " not in the guest";
+  auto tap = open();
+  ASSERT_TRUE(tap);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::execl(mockd, mockd, "--bus", "socketcan:vcan0", "--duration", "60", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));   // its socket is open
+  std::vector<std::string> lines;
+  SteadyClock clock;
+  const TimePoint t0 = clock.now();
+  auto drain = [&] {
+    while (auto f = tap->receive(std::chrono::microseconds(0))) {
+      if (!*f) break;
+      const auto us = std::chrono::duration_cast<std::chrono::microseconds>(clock.now() - t0).count();
+      lines.push_back(fw::format_candump({us, "vcan0", **f}));
+    }
+  };
+  {
+    auto bus = open();
+    ASSERT_TRUE(bus);
+    auto config = drivers::WamConfig::wam4();
+    config.reply_timeout = std::chrono::milliseconds(15);
+    config.probe_timeout = std::chrono::milliseconds(100);
+    config.period = std::chrono::milliseconds(20);
+    config.watchdog = std::chrono::milliseconds(200);
+    drivers::WamDriver wam(*bus, clock, config);
+    auto c = wam.configure();
+    drain();
+    ASSERT_TRUE(c) << c.error();
+    ASSERT_EQ(wam.pucks().size(), 4u);
+    ASSERT_TRUE(wam.activate());
+    int ok = 0;
+    for (int k = 0; k < 50; ++k) {
+      const auto next = clock.now() + config.period;
+      (void)wam.write({clock.now(), wam.state().q, {}, {}});
+      auto s = wam.cycle();
+      ASSERT_TRUE(s) << s.error();
+      ok += !s->stale;
+      drain();
+      clock.sleep_until(next);
+    }
+    EXPECT_GT(ok, 40);
+    ASSERT_TRUE(wam.deactivate());
+  }
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "pd-mockd status " << status;
+  drain();
+  ASSERT_GT(lines.size(), 300u);
+  EXPECT_EQ(tap->counters().rx_overflows, 0u);
+  int undecoded = 0;
+  for (const auto& line : lines) {
+    auto parsed = fw::parse_candump(line);
+    ASSERT_TRUE(parsed) << line << ": " << parsed.error();
+    EXPECT_EQ(fw::format_candump(*parsed), line);
+    if (!fw::puck::describe(parsed->frame)) ++undecoded;
+  }
+  EXPECT_EQ(undecoded, 0);
 }
 
 }  // namespace

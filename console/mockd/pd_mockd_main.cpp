@@ -1,0 +1,72 @@
+// pd-mockd: the mock WAM (simulated pucks, safety puck and arm physics) served on a real CAN
+// interface, as its own process, so that the real driver in another process (pd-remote, the
+// kernel tests, pd-diag wam) talks to it through SocketCAN exactly as to the arm on the rig.
+//   pd-mockd --bus socketcan:IFACE [--arm wam4|wam7] [--duration S]
+#include <atomic>
+#include <csignal>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "console/common/cli.h"
+#include "drivers/can/socketcan_bus.h"
+#include "mocks/wam/puck_server.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+}
+
+int main(int argc, char** argv) {
+  using namespace pd;
+  std::string bus_spec, arm = "wam4";
+  double duration = 0;
+  const std::vector<cli::Flag> flags = {
+      {"bus", true, "socketcan:IFACE", [&](const std::string& v) -> std::expected<void, std::string> {
+         if (!v.starts_with("socketcan:") || v.size() <= 10) return std::unexpected(std::string("expected socketcan:IFACE"));
+         bus_spec = v;
+         return {};
+       }},
+      {"arm", true, "wam4 or wam7", [&](const std::string& v) -> std::expected<void, std::string> {
+         if (v != "wam4" && v != "wam7") return std::unexpected(fmt::format("'{}' is not wam4 or wam7", v));
+         arm = v;
+         return {};
+       }},
+      {"duration", true, "seconds, 0: until SIGINT/SIGTERM", [&](const std::string& v) -> std::expected<void, std::string> {
+         auto d = cli::parse_double(v, 0.0, 1e7);
+         if (!d) return std::unexpected(d.error());
+         duration = *d;
+         return {};
+       }},
+  };
+  if (auto r = cli::parse(argc, argv, flags); !r) {
+    fmt::print(stderr, "pd-mockd: {}\n", r.error());
+    return 2;
+  }
+  if (bus_spec.empty()) {
+    fmt::print(stderr, "pd-mockd: --bus: needed (socketcan:IFACE)\n");
+    return 2;
+  }
+  const std::string iface = bus_spec.substr(10);
+  auto bus = drivers::SocketCanBus::open(iface);
+  if (!bus) {
+    fmt::print(stderr, "pd-mockd: {}\n", bus.error());
+    return 1;
+  }
+  SteadyClock clock;
+  mocks::SimArm sim(arm == "wam7" ? mocks::SimArmSpec::wam7() : mocks::SimArmSpec::wam4(), &clock, false);
+  std::signal(SIGINT, [](int) { g_stop = true; });
+  std::signal(SIGTERM, [](int) { g_stop = true; });
+  std::thread timer;
+  if (duration > 0)
+    timer = std::thread([duration] {
+      const auto end = std::chrono::steady_clock::now() + from_seconds(duration);
+      while (!g_stop && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      g_stop = true;
+    });
+  fmt::print(stderr, "pd-mockd: the simulated {} on {} (pucks in RESET, as at power-up)\n", arm, iface);
+  const auto c = mocks::serve_pucks(**bus, sim, clock, g_stop);
+  if (timer.joinable()) timer.join();
+  fmt::print(stderr, "pd-mockd: {} frames from the host, {} replies, {} receive and {} send errors\n", c.from_host,
+             c.to_host, c.receive_errors, c.send_errors);
+  return 0;
+}

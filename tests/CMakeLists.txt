@@ -108,7 +108,7 @@ target_link_libraries(kernel_hidapi_test PRIVATE GTest::gtest_main pd_linux_back
 add_executable(kernel_v4l2_test kernel/v4l2_vivid_test.cpp)
 target_link_libraries(kernel_v4l2_test PRIVATE GTest::gtest_main pd_linux_backends)
 add_test(NAME kernel_vm_socketcan_hidapi_and_v4l2
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 300 tool:$<TARGET_FILE:pd-mockd>
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 300 tool:$<TARGET_FILE:pd-mockd> tool:$<TARGET_FILE:pd-diag>
     $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test> $<TARGET_FILE:kernel_v4l2_test>)
 set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 450 COST 5000)
 # The harness must fail when a guest test fails.

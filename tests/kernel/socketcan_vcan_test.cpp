@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <thread>
 
@@ -255,6 +256,32 @@ TEST(VcanWam, TheDriverAgainstPdMockdInAnotherProcessAndTheTrafficAsCandump) {
     if (!fw::puck::describe(parsed->frame)) ++undecoded;
   }
   EXPECT_EQ(undecoded, 0);
+}
+
+// The bench tools as the rig's people use them, three processes on vcan0: pd-mockd serving the
+// arm, pd-diag can dump recording, pd-diag wam probe asking; the recording decodes through
+// pd-diag can decode, line for line.
+TEST(VcanTools, PdDiagDumpsWhatProbeAndPdMockdSayAndItDecodes) {
+  ASSERT_EQ(::access("/tools/pd-diag", X_OK), 0);
+  ASSERT_EQ(::access("/tools/pd-mockd", X_OK), 0);
+  const char* script =
+      "/tools/pd-mockd --bus socketcan:vcan0 --duration 20 2>/dev/null & m=$!; sleep 0.5; "
+      "/tools/pd-diag can dump --bus socketcan:vcan0 --duration 4 > /tmp/can.log & d=$!; sleep 0.5; "
+      "/tools/pd-diag wam probe --bus socketcan:vcan0 > /tmp/probe.txt || exit 11; "
+      "wait $d || exit 12; kill $m; wait $m; "
+      "grep -c 'RESET (monitor firmware)' /tmp/probe.txt > /tmp/pucks.txt; "
+      "/tools/pd-diag can decode < /tmp/can.log > /tmp/decoded.txt || exit 13; "
+      "[ $(wc -l < /tmp/can.log) -eq $(wc -l < /tmp/decoded.txt) ] || exit 14; "
+      "[ $(wc -l < /tmp/can.log) -gt 10 ] || exit 15";
+  const int rc = std::system(script);
+  ASSERT_TRUE(WIFEXITED(rc)) << rc;
+  EXPECT_EQ(WEXITSTATUS(rc), 0) << "the tools' pipeline failed at step " << WEXITSTATUS(rc);
+  std::FILE* f = std::fopen("/tmp/pucks.txt", "r");
+  ASSERT_NE(f, nullptr);
+  int pucks = 0;
+  EXPECT_EQ(std::fscanf(f, "%d", &pucks), 1);
+  std::fclose(f);
+  EXPECT_EQ(pucks, 4);   // the four pucks of the simulated WAM, asleep as at power-up
 }
 
 }  // namespace

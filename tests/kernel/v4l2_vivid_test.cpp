@@ -7,7 +7,10 @@
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <sys/ioctl.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cstdlib>
 
 #include <filesystem>
 
@@ -184,6 +187,20 @@ TEST(V4l2OnVivid, ErrorBuffersAreSkippedAndADisconnectIsReportedAndReopened) {
   EXPECT_NE(errors.front().find("disconnected"), std::string::npos) << errors.front();
   EXPECT_EQ(connection.counters().disconnects, 1u);
   EXPECT_EQ(connection.counters().connects, 2u);
+}
+
+TEST(V4l2OnVivid, PdDiagCameraListsInfoAndGrabs) {
+  const std::string node = vivid_capture_node();
+  ASSERT_FALSE(node.empty());
+  ASSERT_EQ(::access("/tools/pd-diag", X_OK), 0);
+  const std::string script =
+      "/tools/pd-diag camera list > /tmp/list.txt 2>/dev/null || exit 11; grep -q '^" + node + " *vivid' /tmp/list.txt || exit 12; "
+      "/tools/pd-diag camera info " + node + " > /tmp/info.txt || exit 13; grep -q 'YUYV' /tmp/info.txt || exit 14; "
+      "/tools/pd-diag camera grab " + node + " -n 2 --out /tmp/grab > /tmp/grab.txt 2>&1 || exit 15; "
+      "[ -s /tmp/grab/frame_00000.png ] && [ -s /tmp/grab/frame_00001.png ] || exit 16";
+  const int rc = std::system(script.c_str());
+  ASSERT_TRUE(WIFEXITED(rc)) << rc;
+  EXPECT_EQ(WEXITSTATUS(rc), 0) << "pd-diag camera failed at step " << WEXITSTATUS(rc);
 }
 
 TEST(V4l2OnVivid, ANodeThatIsNotACaptureDeviceIsRefusedByName) {

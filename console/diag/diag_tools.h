@@ -24,7 +24,8 @@ constexpr const char* kWamUsage =
     "                                 firmware VERS, STAT; wakes nothing\n"
     "  wam get --bus B ID PROP        one property by name (as the node's firmware numbers it)\n"
     "  wam set --bus B ID PROP VALUE  set, then read back; only what cannot move the arm or weaken\n"
-    "                                 its safety: STAT 0/2, MODE idle, safety VL/TL above 0, IFAULT\n";
+    "                                 its safety: STAT 0/2, MODE idle, safety VL/TL above 0, IFAULT\n"
+    "  (wam: --timeout MS waits this long for each answer, for a slow or loaded bus)\n";
 
 constexpr const char* kHidUsage =
     "  hid list [--json]              HID devices: vendor:product, serial, path, usage page:usage, product\n"

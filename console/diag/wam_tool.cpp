@@ -21,9 +21,14 @@ int usage_error(const std::string& what) {
   return 2;
 }
 
+// --timeout: how long to wait for each answer, for slow or loaded buses (0: the defaults,
+// 5 ms for the probing STAT, 20 ms otherwise). One value for the one command this run does.
+std::chrono::microseconds g_reply_timeout{0};
+
 // One request, one answer from `node`, or an error saying what came instead.
 std::expected<int32_t, std::string> get(drivers::CanBus& bus, Clock& clock, int node, int id,
                                         std::chrono::microseconds timeout = std::chrono::milliseconds(20)) {
+  if (g_reply_timeout.count() > 0) timeout = g_reply_timeout;
   if (auto s = bus.send(puck::encode_get({puck::kHostId, node, false}, id)); !s) return std::unexpected(s.error());
   const TimePoint end = clock.now() + timeout;
   while (clock.now() < end) {
@@ -181,6 +186,12 @@ int wam_tool(const std::vector<std::string>& args) {
   bool json = false;
   std::vector<cli::Flag> flags{{"bus", true, "", [&](const std::string& v) -> std::expected<void, std::string> {
                                   bus_spec = v;
+                                  return {};
+                                }},
+                               {"timeout", true, "", [&](const std::string& v) -> std::expected<void, std::string> {
+                                  auto ms = cli::parse_int(v, 1, 10000);
+                                  if (!ms) return std::unexpected(ms.error() + " (milliseconds)");
+                                  g_reply_timeout = std::chrono::milliseconds(*ms);
                                   return {};
                                 }}};
   if (cmd == "probe")

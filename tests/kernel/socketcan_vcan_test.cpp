@@ -260,14 +260,15 @@ TEST(VcanWam, TheDriverAgainstPdMockdInAnotherProcessAndTheTrafficAsCandump) {
 
 // The bench tools as the rig's people use them, three processes on vcan0: pd-mockd serving the
 // arm, pd-diag can dump recording, pd-diag wam probe asking; the recording decodes through
-// pd-diag can decode, line for line.
+// pd-diag can decode, line for line. (An emulated CPU shared with other tests answers late:
+// the probe waits 300 ms an answer, where the rig's pucks answer within a millisecond.)
 TEST(VcanTools, PdDiagDumpsWhatProbeAndPdMockdSayAndItDecodes) {
   ASSERT_EQ(::access("/tools/pd-diag", X_OK), 0);
   ASSERT_EQ(::access("/tools/pd-mockd", X_OK), 0);
   const char* script =
       "/tools/pd-mockd --bus socketcan:vcan0 --duration 20 2>/dev/null & m=$!; sleep 0.5; "
       "/tools/pd-diag can dump --bus socketcan:vcan0 --duration 4 > /tmp/can.log & d=$!; sleep 0.5; "
-      "/tools/pd-diag wam probe --bus socketcan:vcan0 > /tmp/probe.txt || exit 11; "
+      "/tools/pd-diag wam probe --bus socketcan:vcan0 --timeout 300 > /tmp/probe.txt || exit 11; "
       "wait $d || exit 12; kill $m; wait $m; "
       "grep -c 'RESET (monitor firmware)' /tmp/probe.txt > /tmp/pucks.txt; "
       "/tools/pd-diag can decode < /tmp/can.log > /tmp/decoded.txt || exit 13; "

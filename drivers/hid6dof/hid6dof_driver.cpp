@@ -72,11 +72,9 @@ std::expected<void, std::string> Hid6DofDriver::load_layout() {
   if (!missing.empty())
     return std::unexpected(fmt::format("{}: not a 6-DOF controller: its descriptor declares no Generic Desktop {}",
                                        device_.name(), missing));
+  // Moving the descriptor moves its field vector's buffer, so the references stay valid.
   descriptor_ = std::move(*parsed);
-  // Re-point at the moved descriptor's fields.
-  for (size_t i = 0; i < kAxisUsages.size(); ++i)
-    axis_fields_[i] = *hid::find_usage(descriptor_, hid::ReportKind::input,
-                                       hid::usage(hid::page::kGenericDesktop, kAxisUsages[i]));
+  axis_fields_ = axes;
   button_fields_.clear();
   for (const hid::Field& f : descriptor_.fields) {
     if (f.kind != hid::ReportKind::input || f.constant() || !f.variable()) continue;

@@ -132,6 +132,17 @@ TEST(VcanSocketCan, AReaderThatFallsBehindCountsTheKernelsDrops) {
   EXPECT_EQ(b->counters().rx_overflows, static_cast<uint64_t>(sent - got)) << "sent " << sent << ", read " << got;
 }
 
+// An emulated CPU, maybe sharing the machine with other tests: the WAM tests check the path
+// through the kernel, not timing, so the cycle gets room.
+drivers::WamConfig guest_wam_config() {
+  auto config = drivers::WamConfig::wam4();
+  config.reply_timeout = std::chrono::milliseconds(15);
+  config.probe_timeout = std::chrono::milliseconds(100);
+  config.period = std::chrono::milliseconds(20);
+  config.watchdog = std::chrono::milliseconds(200);
+  return config;
+}
+
 // The simulated pucks on the far side of vcan0, served from another socket (the loop
 // pd-mockd runs).
 class PuckBridge {
@@ -159,13 +170,7 @@ TEST(VcanWam, TheDriverWakesProbesAndCyclesThroughTheKernel) {
   auto bus = open();
   ASSERT_TRUE(bus);
   SteadyClock clock;
-  auto config = drivers::WamConfig::wam4();
-  // An emulated CPU, maybe sharing the machine with other tests: this checks the path
-  // through the kernel, not timing, so the cycle gets room.
-  config.reply_timeout = std::chrono::milliseconds(15);
-  config.probe_timeout = std::chrono::milliseconds(100);
-  config.period = std::chrono::milliseconds(20);
-  config.watchdog = std::chrono::milliseconds(200);
+  const auto config = guest_wam_config();
   drivers::WamDriver wam(*bus, clock, config);
   auto c = wam.configure();
   ASSERT_TRUE(c) << c.error();
@@ -217,11 +222,7 @@ TEST(VcanWam, TheDriverAgainstPdMockdInAnotherProcessAndTheTrafficAsCandump) {
   {
     auto bus = open();
     ASSERT_TRUE(bus);
-    auto config = drivers::WamConfig::wam4();
-    config.reply_timeout = std::chrono::milliseconds(15);
-    config.probe_timeout = std::chrono::milliseconds(100);
-    config.period = std::chrono::milliseconds(20);
-    config.watchdog = std::chrono::milliseconds(200);
+    const auto config = guest_wam_config();
     drivers::WamDriver wam(*bus, clock, config);
     auto c = wam.configure();
     drain();

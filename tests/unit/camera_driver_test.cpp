@@ -1,21 +1,12 @@
 #include <gtest/gtest.h>
 
 #include "drivers/camera/camera_driver.h"
+#include "tests/support/queue_source.h"
 
 namespace pd::drivers {
 namespace {
 
-class QueueSource final : public FrameSource {
- public:
-  std::vector<FrameBuffer> buffers;
-  std::expected<std::optional<FrameBuffer>, std::string> dequeue(std::chrono::milliseconds) override {
-    if (buffers.empty()) return std::optional<FrameBuffer>{};
-    FrameBuffer b = std::move(buffers.front());
-    buffers.erase(buffers.begin());
-    return std::optional<FrameBuffer>{std::move(b)};
-  }
-  std::string name() const override { return "queue"; }
-};
+using test::QueueSource;
 
 FrameBuffer yuyv(uint32_t seq, uint8_t y, uint8_t u, uint8_t v) {
   FrameBuffer b{4, 2, 8, PixelFormat::Yuyv, {}, {}, seq};

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "drivers/camera/camera_driver.h"
+#include "tests/support/queue_source.h"
 
 namespace pd::drivers {
 namespace {
@@ -87,17 +88,7 @@ TEST(MjpegDecode, AFrameWithoutHuffmanTablesDecodesTheSame) {
   EXPECT_EQ(a->pixels, b->pixels);   // the encoder used the standard tables the decoder fills in
 }
 
-class QueueSource final : public FrameSource {
- public:
-  std::vector<FrameBuffer> buffers;
-  std::expected<std::optional<FrameBuffer>, std::string> dequeue(std::chrono::milliseconds) override {
-    if (buffers.empty()) return std::optional<FrameBuffer>{};
-    FrameBuffer b = std::move(buffers.front());
-    buffers.erase(buffers.begin());
-    return std::optional<FrameBuffer>{std::move(b)};
-  }
-  std::string name() const override { return "queue"; }
-};
+using test::QueueSource;
 
 TEST(MjpegDecode, CorruptTruncatedAndMislabelledFramesAreCountedAndDropped) {
   const cv::Mat rgb = test_image(320, 240);

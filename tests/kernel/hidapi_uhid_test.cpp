@@ -5,6 +5,8 @@
 // QEMU guest (tests/kernel/run_vm.sh).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <thread>
 
 #include "drivers/hid/hid_connection.h"
@@ -32,7 +34,21 @@ std::unique_ptr<UhidDevice> make(const UhidIdentity& id, std::span<const uint8_t
   if (!d) return nullptr;
   auto started = (*d)->wait_started(2000ms);
   EXPECT_TRUE(started && *started) << "the kernel did not bind the device";
-  std::this_thread::sleep_for(100ms);   // devtmpfs makes the hidraw node
+  // devtmpfs makes the hidraw node on its own thread, late on a loaded emulated CPU: wait
+  // until hidapi lists it and the node opens, rather than a fixed time.
+  auto backend = HidapiBackend::create();
+  EXPECT_TRUE(backend) << backend.error();
+  if (!backend) return nullptr;
+  bool ready = false;
+  for (int i = 0; i < 300 && !ready; ++i) {
+    if (auto list = (*backend)->enumerate())
+      for (const auto& info : *list)
+        if (info.vendor_id == id.vendor_id && info.product_id == id.product_id && info.serial == id.serial &&
+            ::access(info.path.c_str(), R_OK | W_OK) == 0)
+          ready = true;
+    if (!ready) std::this_thread::sleep_for(10ms);
+  }
+  EXPECT_TRUE(ready) << "no hidraw node for " << id.name << " within 3 s";
   return std::move(*d);
 }
 

@@ -208,7 +208,19 @@ TEST(VcanWam, TheDriverAgainstPdMockdInAnotherProcessAndTheTrafficAsCandump) {
     ::execl(mockd, mockd, "--bus", "socketcan:vcan0", "--duration", "60", static_cast<char*>(nullptr));
     ::_exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));   // its socket is open
+  {
+    // Started late on a loaded emulated CPU: ask puck 1 its STAT until pd-mockd answers.
+    auto ask = open();
+    ASSERT_TRUE(ask);
+    bool answered = false;
+    for (int i = 0; i < 100 && !answered; ++i) {
+      ASSERT_TRUE(ask->send(frame(0x001, {0x05})));
+      for (auto rx = ask->receive(std::chrono::milliseconds(100)); rx && *rx && !answered;
+           rx = ask->receive(std::chrono::milliseconds(0)))
+        answered = (**rx).id == 0x426;
+    }
+    ASSERT_TRUE(answered) << "pd-mockd did not answer within 10 s";
+  }
   std::vector<std::string> lines;
   SteadyClock clock;
   const TimePoint t0 = clock.now();
@@ -261,16 +273,22 @@ TEST(VcanWam, TheDriverAgainstPdMockdInAnotherProcessAndTheTrafficAsCandump) {
 
 // The bench tools as the rig's people use them, three processes on vcan0: pd-mockd serving the
 // arm, pd-diag can dump recording, pd-diag wam probe asking; the recording decodes through
-// pd-diag can decode, line for line. (An emulated CPU shared with other tests answers late:
-// the probe waits 300 ms an answer, where the rig's pucks answer within a millisecond.)
+// pd-diag can decode, line for line. An emulated CPU shared with other tests starts a process
+// late and answers late, so no step trusts a sleep: puck 1 is asked its STAT until its answer
+// shows in the recording (both daemons are up), the dump is stopped with SIGINT as candump is,
+// and the probe waits 300 ms an answer, where the rig's pucks answer within a millisecond.
 TEST(VcanTools, PdDiagDumpsWhatProbeAndPdMockdSayAndItDecodes) {
   ASSERT_EQ(::access("/tools/pd-diag", X_OK), 0);
   ASSERT_EQ(::access("/tools/pd-mockd", X_OK), 0);
   const char* script =
-      "/tools/pd-mockd --bus socketcan:vcan0 --duration 20 2>/dev/null & m=$!; sleep 0.5; "
-      "/tools/pd-diag can dump --bus socketcan:vcan0 --duration 4 > /tmp/can.log & d=$!; sleep 0.5; "
+      "/tools/pd-mockd --bus socketcan:vcan0 --duration 60 2>/dev/null & m=$!; "
+      "/tools/pd-diag can dump --bus socketcan:vcan0 > /tmp/can.log & d=$!; i=0; "
+      "until grep -q 'vcan0 426#' /tmp/can.log; do "
+      "  i=$((i+1)); [ $i -le 100 ] || exit 10; "
+      "  /tools/pd-diag can send --bus socketcan:vcan0 001#05 > /dev/null || exit 10; sleep 0.1; "
+      "done; "
       "/tools/pd-diag wam probe --bus socketcan:vcan0 --timeout 300 > /tmp/probe.txt || exit 11; "
-      "wait $d || exit 12; kill $m; wait $m; "
+      "kill -INT $d; wait $d || exit 12; kill $m; wait $m; "
       "grep -c 'RESET (monitor firmware)' /tmp/probe.txt > /tmp/pucks.txt; "
       "/tools/pd-diag can decode < /tmp/can.log > /tmp/decoded.txt || exit 13; "
       "[ $(wc -l < /tmp/can.log) -eq $(wc -l < /tmp/decoded.txt) ] || exit 14; "

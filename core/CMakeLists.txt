@@ -45,3 +45,21 @@ add_library(pd_site STATIC
   site/remote_site.cpp
   site/operator_site.cpp)
 target_link_libraries(pd_site PUBLIC pd_teleop pd_link pd_predict pd_drivers)
+
+# Online reconstruction (tracking, mapping, keyframes). Ceres stays inside pose_solver.cpp and
+# bundle_adjustment.cpp (its headers are heavy).
+find_package(Ceres REQUIRED)
+find_package(ZLIB REQUIRED)
+add_library(pd_recon STATIC
+  recon/features.cpp
+  recon/triangulation.cpp
+  recon/pose_solver.cpp
+  recon/bundle_adjustment.cpp
+  recon/keyframe_policy.cpp
+  recon/map.cpp
+  recon/map_file.cpp
+  recon/tracker.cpp
+  recon/mapper.cpp
+  recon/reconstruction.cpp)
+target_link_libraries(pd_recon PUBLIC pd_geometry pd_drivers pd_opencv opencv_features2d opencv_calib3d fmt::fmt
+  PRIVATE Ceres::ceres ZLIB::ZLIB)

@@ -126,3 +126,8 @@ add_test(NAME fuzz_frames_candump_wam_driver_and_hid
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz ${PD_FUZZ_SECONDS})
 # COST: start it first, so that its build overlaps the other tests instead of trailing them.
 set_tests_properties(fuzz_frames_candump_wam_driver_and_hid PROPERTIES TIMEOUT 900 COST 10000)
+
+set(PD_TEST_LIBS pd_recon)
+pd_test(recon_test unit/recon_test.cpp)
+set(PD_TEST_LIBS pd_sim)
+pd_test(recon_sim_test integration/recon_sim_test.cpp)

@@ -1,5 +1,6 @@
 #include "mocks/scene/synthetic_scene.h"
 
+#include <limits>
 #include <random>
 
 #include <opencv2/imgproc.hpp>
@@ -228,6 +229,21 @@ std::vector<geo::Vec3> SyntheticScene::sample_surface_points(int count, uint64_t
     if (top > -1e8) out.emplace_back(x, y, top);
   }
   return out;
+}
+
+double SyntheticScene::distance_to_surface(const geo::Vec3& p) const {
+  double outside = std::numeric_limits<double>::infinity();
+  double inside = 0;   // the deepest any box holds p: the union's boundary is at least this far
+  for (const auto& b : boxes) {
+    const geo::Vec3 below = b.min - p, above = p - b.max;
+    const geo::Vec3 out = below.cwiseMax(above).cwiseMax(0.0);
+    if (out.squaredNorm() > 0) {
+      outside = std::min(outside, out.norm());
+    } else {
+      inside = std::max(inside, (-below).cwiseMin(-above).minCoeff());
+    }
+  }
+  return inside > 0 ? inside : (std::isfinite(outside) ? outside : 0.0);
 }
 
 }  // namespace pd::mocks

@@ -34,6 +34,9 @@ struct SyntheticScene {
   std::vector<LetterTarget> targets;
   // Points on visible surfaces (top faces), for tests and plane fits with known truth.
   std::vector<geo::Vec3> sample_surface_points(int count, uint64_t seed) const;
+  // How far `p` is from the scene's surface (the boundary of the union of the boxes), m:
+  // the truth a reconstructed point is scored against.
+  double distance_to_surface(const geo::Vec3& p) const;
 
   // The standard bench; the same for every run (the run's seed changes noise, not the scene).
   static SyntheticScene workbench();

@@ -18,3 +18,6 @@ target_link_libraries(master_loop_bench PRIVATE pd_site pd_mocks)
 
 add_executable(camera_decode_bench camera_decode_bench.cpp)
 target_link_libraries(camera_decode_bench PRIVATE pd_drivers pd_opencv benchmark::benchmark)
+
+add_executable(recon_bench recon_bench.cpp)
+target_link_libraries(recon_bench PRIVATE pd_sim benchmark::benchmark)

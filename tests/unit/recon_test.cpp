@@ -1,0 +1,364 @@
+// The reconstruction's estimators, each alone on synthetic data with known truth.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/recon/bundle_adjustment.h"
+#include "core/recon/features.h"
+#include "core/recon/keyframe_policy.h"
+#include "core/recon/map.h"
+#include "core/recon/map_file.h"
+#include "core/recon/pose_solver.h"
+#include "core/recon/reconstruction.h"
+#include "core/recon/triangulation.h"
+
+namespace pd::recon {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kF = 520.0;
+
+// A camera about 0.6 m above a bench near z = 0, looking down.
+geo::Pose camera_at(const geo::Vec3& eye, const geo::Vec3& target = {0, 0, 0}) {
+  return geo::look_at(eye, target, geo::Vec3(0, -1, 0));
+}
+
+std::vector<geo::Vec3> bench_points(int n, std::mt19937& rng) {
+  std::uniform_real_distribution<double> xy(-0.25, 0.25), z(0.0, 0.08);
+  std::vector<geo::Vec3> p;
+  for (int i = 0; i < n; ++i) p.emplace_back(xy(rng), xy(rng), z(rng));
+  return p;
+}
+
+Eigen::Vector2d observe(const geo::Pose& T_wc, const geo::Vec3& X, double noise_px, std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, noise_px / kF);
+  const geo::Vec3 Xc = T_wc.inverse() * X;
+  return Xc.head<2>() / Xc.z() + Eigen::Vector2d(n(rng), n(rng));
+}
+
+geo::Pose perturb(const geo::Pose& T, double m, double rad, std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  const geo::Vec3 dt(n(rng) * m, n(rng) * m, n(rng) * m);
+  const geo::Vec3 dr(n(rng) * rad, n(rng) * rad, n(rng) * rad);
+  return geo::make_pose(geo::exp_rotation(dr) * T.linear(), T.translation() + dt);
+}
+
+TEST(Triangulation, RecoversAPointFromTwoViewsAndItsParallax) {
+  const geo::Pose a = camera_at({-0.05, 0, 0.6}), b = camera_at({0.05, 0, 0.6});
+  const geo::Vec3 X(0.03, -0.02, 0.04);
+  std::mt19937 rng(1);
+  const auto t = triangulate(a, observe(a, X, 0, rng), b, observe(b, X, 0, rng));
+  ASSERT_TRUE(t);
+  EXPECT_LT((t->X - X).norm(), 1e-9);
+  EXPECT_NEAR(t->parallax_rad, std::acos((X - a.translation()).normalized().dot((X - b.translation()).normalized())), 1e-9);
+  EXPECT_LT(t->error_a, 1e-9);
+  EXPECT_NEAR(epipolar_distance(a, observe(a, X, 0, rng), b, observe(b, X, 0, rng)), 0.0, 1e-12);
+  // Rays that meet behind the cameras are no point.
+  const geo::Vec3 behind(0.01, 0.02, 1.0);
+  const geo::Vec3 Xa = a.inverse() * behind, Xb = b.inverse() * behind;
+  ASSERT_LT(Xa.z(), 0);
+  EXPECT_FALSE(triangulate(a, Xa.head<2>() / Xa.z(), b, Xb.head<2>() / Xb.z()));
+}
+
+TEST(Triangulation, PixelNoiseGivesMillimetresAtSixtyCentimetres) {
+  std::mt19937 rng(2);
+  const geo::Pose a = camera_at({-0.04, 0, 0.6}), b = camera_at({0.04, 0.01, 0.6});
+  std::vector<double> errors;
+  for (const auto& X : bench_points(200, rng)) {
+    const auto t = triangulate(a, observe(a, X, 0.5, rng), b, observe(b, X, 0.5, rng));
+    ASSERT_TRUE(t);
+    errors.push_back((t->X - X).norm());
+  }
+  // 8 cm baseline, 0.5 px: the depth error's sigma is z^2 / (b f) 0.5 px = 4.3 mm.
+  std::sort(errors.begin(), errors.end());
+  EXPECT_LT(errors[100], 0.005);
+  EXPECT_LT(errors.back(), 0.03);
+}
+
+TEST(PoseSolver, RansacFindsThePoseThroughAThirdOfOutliers) {
+  std::mt19937 rng(3);
+  const geo::Pose truth = camera_at({0.05, -0.1, 0.55}, {0.02, 0.0, 0.0});
+  std::vector<Correspondence> c;
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  int outliers = 0;
+  for (const auto& X : bench_points(300, rng)) {
+    Correspondence k{X, observe(truth, X, 0.5, rng)};
+    if (c.size() % 3 == 0) {
+      k.x += Eigen::Vector2d(u(rng), u(rng)) * 0.2;   // a wrong match, tens of pixels off
+      ++outliers;
+    }
+    c.push_back(k);
+  }
+  PoseSolverConfig config;
+  config.focal_px = kF;
+  const auto e = ransac_pose(c, std::nullopt, config, 30);
+  ASSERT_TRUE(e);
+  EXPECT_LT((e->T_world_camera.translation() - truth.translation()).norm(), 0.002);
+  EXPECT_LT(geo::rotation_angle(e->T_world_camera.linear(), truth.linear()), 0.1 * kDeg);
+  int wrong = 0;
+  for (size_t i = 0; i < c.size(); ++i) wrong += e->inlier[i] != (i % 3 != 0);
+  EXPECT_LT(wrong, 10);   // a few outliers fall within 3 px by chance
+  EXPECT_LT(e->rms_px, 1.0);
+  ASSERT_TRUE(e->covariance);
+  const auto [pos95, rot95] = confidence_95(*e->covariance);
+  EXPECT_GT(pos95, 0.0);
+  EXPECT_LT(pos95, 0.004);
+  EXPECT_LT(rot95, 0.3 * kDeg);
+  // Five correspondences cannot be trusted.
+  EXPECT_FALSE(ransac_pose(std::vector<Correspondence>(c.begin() + 1, c.begin() + 6), std::nullopt, config, 30));
+}
+
+TEST(PoseSolver, ThePriorDecidesWhereVisionCannotAndVisionWhereItCan) {
+  std::mt19937 rng(4);
+  const geo::Pose truth = camera_at({0.0, -0.05, 0.6});
+  const geo::Pose prior_pose = perturb(truth, 0.003, 0.3 * kDeg, rng);
+  PoseSolverConfig config;
+  config.focal_px = kF;
+  PosePrior prior{prior_pose, 0.001, 0.2 * kDeg};
+  // No observations: the prior, and no vision covariance.
+  const auto alone = refine_pose({}, truth, prior, config);
+  EXPECT_LT((alone.T_world_camera.translation() - prior_pose.translation()).norm(), 1e-6);
+  EXPECT_FALSE(alone.covariance);
+  // Many good observations: close to the truth, much closer than the prior.
+  std::vector<Correspondence> c;
+  for (const auto& X : bench_points(400, rng)) c.push_back({X, observe(truth, X, 0.3, rng)});
+  const auto seen = refine_pose(c, prior_pose, prior, config);
+  EXPECT_LT((seen.T_world_camera.translation() - truth.translation()).norm(),
+            0.5 * (prior_pose.translation() - truth.translation()).norm());
+  EXPECT_EQ(seen.inliers, 400);
+}
+
+TEST(BundleAdjustment, ConvergesFromPerturbedPointsAndPoses) {
+  std::mt19937 rng(5);
+  BaProblem p;
+  std::vector<geo::Pose> truth;
+  for (int k = 0; k < 5; ++k) {
+    truth.push_back(camera_at({-0.1 + 0.05 * k, 0.02 * (k % 2), 0.6}, {0.01 * k, 0, 0}));
+    p.keyframes.push_back({static_cast<uint32_t>(k + 1), perturb(truth.back(), 0.004, 0.4 * kDeg, rng),
+                           perturb(truth.back(), 0.001, 0.1 * kDeg, rng), k == 0});
+  }
+  p.keyframes[0].T_world_camera = truth[0];
+  const auto X = bench_points(300, rng);
+  std::normal_distribution<double> n(0.0, 0.01);
+  for (size_t i = 0; i < X.size(); ++i) {
+    p.points.push_back({static_cast<uint32_t>(i + 1), X[i] + geo::Vec3(n(rng), n(rng), n(rng))});
+    for (size_t k = 0; k < truth.size(); ++k) p.observations.push_back({k, i, observe(truth[k], X[i], 0.5, rng)});
+  }
+  double before = 0;
+  for (size_t i = 0; i < X.size(); ++i) before += (p.points[i].X - X[i]).norm();
+  BaConfig config;
+  config.focal_px = kF;
+  config.prior_sigma_rad = 0.1 * kDeg;
+  const auto r = bundle_adjust(p, config);
+  EXPECT_GT(r.initial_rms_px, 5.0);
+  EXPECT_LT(r.final_rms_px, 1.0);
+  double after = 0;
+  for (size_t i = 0; i < X.size(); ++i) after += (p.points[i].X - X[i]).norm();
+  // Five views of 1 mm prior noise leave the scale uncertain by about 1%: mm at 0.6 m.
+  EXPECT_LT(after, 0.3 * before);
+  EXPECT_LT(after / static_cast<double>(X.size()), 0.005);
+  for (size_t k = 1; k < truth.size(); ++k)
+    EXPECT_LT((p.keyframes[k].T_world_camera.translation() - truth[k].translation()).norm(), 0.003) << k;
+  EXPECT_EQ(p.keyframes[0].T_world_camera.translation(), truth[0].translation());   // held fixed
+}
+
+TEST(KeyframePolicy, CertainAndNovelOrNot) {
+  const KeyframePolicy policy;
+  const geo::Pose here = camera_at({0, 0, 0.6});
+  Eigen::Matrix<double, 6, 6> tight = Eigen::Matrix<double, 6, 6>::Identity() * 1e-8;
+  Eigen::Matrix<double, 6, 6> loose = Eigen::Matrix<double, 6, 6>::Identity() * 1e-4;   // 1 cm sigma
+  const std::vector<geo::Pose> none;
+  const auto first = decide_keyframe(policy, tight, here, 0.6, none);
+  EXPECT_TRUE(first.take()) << first.why;
+  EXPECT_FALSE(decide_keyframe(policy, loose, here, 0.6, none).take());
+  EXPECT_FALSE(decide_keyframe(policy, std::nullopt, here, 0.6, none).certain);
+  // 3 cm from a keyframe at 0.6 m depth is 5%: not novel; 9 cm is 15%: novel.
+  const std::vector<geo::Pose> one{camera_at({0.03, 0, 0.6}, {0.03, 0, 0})};
+  const auto near = decide_keyframe(policy, tight, here, 0.6, one);
+  EXPECT_FALSE(near.novel);
+  EXPECT_NEAR(near.nearest_distance_fraction, 0.05, 1e-9);
+  EXPECT_NE(near.why.find("not novel"), std::string::npos);
+  const std::vector<geo::Pose> far{camera_at({0.09, 0, 0.6}, {0.09, 0, 0})};
+  EXPECT_TRUE(decide_keyframe(policy, tight, here, 0.6, far).novel);
+  // The same place turned by 15 degrees is a new view.
+  const geo::Pose turned = geo::make_pose(here.linear() * geo::rot_x(15 * kDeg), here.translation());
+  EXPECT_TRUE(decide_keyframe(policy, tight, turned, 0.6, std::vector<geo::Pose>{here}).novel);
+}
+
+cv::Mat textured(int w, int h, uint32_t seed) {
+  cv::Mat small(h / 8, w / 8, CV_8UC1);
+  cv::RNG rng(seed);
+  rng.fill(small, cv::RNG::UNIFORM, 0, 255);
+  cv::Mat img;
+  cv::resize(small, img, {w, h}, 0, 0, cv::INTER_NEAREST);
+  cv::GaussianBlur(img, img, {3, 3}, 0.8);
+  return img;
+}
+
+TEST(Features, SpreadOverTheGridWithRays) {
+  FeatureConfig config;
+  FeatureExtractor x(config);
+  const auto camera = geo::CameraIntrinsics::elbow_camera(640, 480);
+  const cv::Mat img = textured(640, 480, 7);
+  const Features f = x.extract(img, camera);
+  ASSERT_GT(f.size(), 600u);
+  EXPECT_LE(f.size(), static_cast<size_t>(config.max_features));
+  std::vector<int> per_cell(static_cast<size_t>(config.grid_cols * config.grid_rows), 0);
+  for (const auto& p : f.pixels)
+    ++per_cell[static_cast<size_t>(static_cast<int>(p.y() * config.grid_rows / 480) * config.grid_cols +
+                                   static_cast<int>(p.x() * config.grid_cols / 640))];
+  for (int n : per_cell) EXPECT_GT(n, 0);
+  for (size_t i = 0; i < f.size(); i += 50) {
+    const auto px = geo::project(camera, f.normalized[i].homogeneous());
+    ASSERT_TRUE(px);
+    EXPECT_LT((*px - f.pixels[i]).norm(), 0.05);   // the ray projects back onto the keypoint
+  }
+  // The same image shifted by 3 pixels: most features find themselves again.
+  cv::Mat shifted;
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 3, 0, 1, 0);
+  cv::warpAffine(img, shifted, shift, img.size());
+  const Features g = x.extract(shifted, camera);
+  const FeatureGrid grid(g, 640, 480);
+  std::vector<int> cand;
+  int found = 0, tried = 0;
+  for (size_t i = 0; i < f.size(); ++i) {
+    if (f.pixels[i].x() > 620) continue;
+    ++tried;
+    grid.within(f.pixels[i] + Eigen::Vector2d(3, 0), 2.0, cand);
+    found += best_match(f.descriptors[i], g, cand, 40, 0.9) >= 0;
+  }
+  EXPECT_GT(found, tried * 7 / 10);
+}
+
+TEST(Map, EventsNumberEveryChangeAndSnapshotsStayAsTheyWere) {
+  Map m;
+  auto img = std::make_shared<KeyframeImage>();
+  img->id = 1;
+  img->features.descriptors.resize(3);
+  img->features.normalized.resize(3);
+  Keyframe kf;
+  kf.image = img;
+  kf.T_world_camera = camera_at({0, 0, 0.6});
+  kf.point_of.assign(3, 0);
+  m.add_keyframe(kf);
+  const PointId a = m.add_point({0, 0, 0}, {}, {{1, 0}});
+  const PointId b = m.add_point({0.1, 0, 0}, {}, {{1, 2}});
+  const auto before = m.snapshot();
+  m.move_point(a, {0, 0, 0.01});
+  m.remove_point(b);
+  EXPECT_EQ(m.keyframe(1)->point_of, (std::vector<PointId>{a, 0, 0}));
+  const auto events = m.take_events();
+  ASSERT_EQ(events.size(), 5u);
+  for (size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].sequence, i + 1);
+  EXPECT_EQ(events[0].kind, MapEventKind::KeyframeAdded);
+  EXPECT_EQ(events[1].kind, MapEventKind::PointAdded);
+  ASSERT_EQ(events[1].observers.size(), 1u);
+  EXPECT_EQ(events[3].kind, MapEventKind::PointMoved);
+  EXPECT_EQ(events[4].kind, MapEventKind::PointRemoved);
+  EXPECT_EQ(events[4].id, b);
+  EXPECT_EQ(before->points.size(), 2u);   // the old snapshot is untouched
+  ASSERT_NE(before->point(a), nullptr);
+  EXPECT_EQ(before->point(a)->X.z(), 0.0);
+  EXPECT_EQ(m.snapshot()->points.size(), 1u);
+  EXPECT_TRUE(m.take_events().empty());
+}
+
+Map small_map() {
+  Map m;
+  for (KeyframeId id = 1; id <= 2; ++id) {
+    auto img = std::make_shared<KeyframeImage>();
+    img->id = id;
+    img->camera = geo::CameraIntrinsics::elbow_camera(64, 48);
+    img->rgb = cv::Mat(48, 64, CV_8UC3, cv::Scalar(10 * id, 20, 30));
+    cv::cvtColor(img->rgb, img->grey, cv::COLOR_RGB2GRAY);
+    img->features.pixels = {{1, 2}, {3, 4}};
+    img->features.normalized = {{0.1, 0.2}, {0.3, 0.4}};
+    img->features.descriptors = {Descriptor{1, 2, 3, 4}, Descriptor{5, 6, 7, 8}};
+    img->features.octave = {0, 1};
+    img->T_world_prior = camera_at({0.01 * id, 0, 0.6});
+    Keyframe kf;
+    kf.image = img;
+    kf.T_world_camera = camera_at({0.01 * id, 0, 0.6});
+    kf.point_of = {0, 0};
+    m.add_keyframe(kf);
+  }
+  m.add_point({0.1, 0.2, 0.3}, Descriptor{9, 9, 9, 9}, {{1, 0}, {2, 1}});
+  return m;
+}
+
+TEST(MapFile, RoundTripsAndRefusesDamageNamingIt) {
+  const std::string path = (std::filesystem::temp_directory_path() / "pd_recon_test.map").string();
+  const Map m = small_map();
+  ASSERT_TRUE(write_map(m, path));
+  auto back = read_map(path);
+  ASSERT_TRUE(back) << back.error();
+  ASSERT_EQ(back->keyframes().size(), 2u);
+  ASSERT_EQ(back->points().size(), 1u);
+  const auto& p = back->points().begin()->second;
+  EXPECT_EQ(p.X, geo::Vec3(0.1, 0.2, 0.3));
+  EXPECT_EQ(p.observations.size(), 2u);
+  EXPECT_EQ(back->keyframe(2)->point_of[1], p.id);
+  EXPECT_EQ(back->keyframe(2)->image->rgb.at<cv::Vec3b>(0, 0), cv::Vec3b(20, 20, 30));
+  EXPECT_TRUE(back->keyframe(1)->T_world_camera.isApprox(m.keyframe(1)->T_world_camera));
+
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto write = [&](const std::string& b) {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << b;
+  };
+  write(bytes.substr(0, bytes.size() - 7));
+  auto t = read_map(path);
+  ASSERT_FALSE(t);
+  EXPECT_NE(t.error().find("truncated"), std::string::npos) << t.error();
+  std::string flipped = bytes;
+  flipped[flipped.size() / 2] ^= 0x40;
+  write(flipped);
+  auto c = read_map(path);
+  ASSERT_FALSE(c);
+  EXPECT_NE(c.error().find("CRC"), std::string::npos) << c.error();
+  std::string newer = bytes;
+  newer[8] = 2;
+  write(newer);
+  auto v = read_map(path);
+  ASSERT_FALSE(v);
+  EXPECT_NE(v.error().find("version 2"), std::string::npos) << v.error();
+  write("not a map");
+  EXPECT_FALSE(read_map(path));
+  EXPECT_FALSE(read_map(path + ".missing"));
+  std::filesystem::remove(path);
+}
+
+TEST(MapFile, AFailedLoadKeepsTheMapAndAGoodOneResetsReaders) {
+  const std::string path = (std::filesystem::temp_directory_path() / "pd_recon_test2.map").string();
+  ASSERT_TRUE(write_map(small_map(), path));
+  ReconConfig config;
+  config.tracker.camera = geo::CameraIntrinsics::elbow_camera(64, 48);
+  Reconstruction recon(config);
+  auto good = recon.load(path);
+  ASSERT_TRUE(good) << good.error();
+  const auto loaded = recon.snapshot();
+  EXPECT_EQ(loaded->keyframes.size(), 2u);
+  EXPECT_EQ(loaded->points.size(), 1u);
+  auto events = recon.events_since(0);
+  ASSERT_TRUE(events);
+  ASSERT_FALSE(events->empty());
+  EXPECT_EQ(events->front().kind, MapEventKind::MapReset);
+  {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << "PDMAP";
+  }
+  auto bad = recon.load(path);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().find(path), std::string::npos);
+  EXPECT_EQ(recon.snapshot(), loaded);   // the same map, not even a new snapshot
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace pd::recon

@@ -53,28 +53,18 @@ BaResult bundle_adjust(BaProblem& p, const BaConfig& config) {
                              new ceres::HuberLoss(config.huber_px / config.sigma_px), k.delta.data(),
                              k.centre.data(), X[o.point].data());
   }
-  Eigen::Vector3d we = geo::log_rotation(p.hand_eye.linear()), te = p.hand_eye.translation();
   for (size_t i = 0; i < p.keyframes.size(); ++i) {
     PoseParams& k = poses[i];
     if (!problem.HasParameterBlock(k.delta.data())) continue;
     if (p.keyframes[i].fixed) {
       problem.SetParameterBlockConstant(k.delta.data());
       problem.SetParameterBlockConstant(k.centre.data());
-    } else if (config.estimate_hand_eye) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<HandEyePriorCost, 6, 3, 3, 3, 3>(new HandEyePriorCost(
-                                   k.R0_cw, p.keyframes[i].T_world_prior, config.prior_sigma_m, config.prior_sigma_rad)),
-                               nullptr, k.delta.data(), k.centre.data(), we.data(), te.data());
     } else {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PosePriorCost, 6, 3, 3>(new PosePriorCost(
-                                   k.R0_cw, p.keyframes[i].T_world_prior * p.hand_eye, config.prior_sigma_m,
-                                   config.prior_sigma_rad)),
+                                   k.R0_cw, p.keyframes[i].T_world_prior, config.prior_sigma_m, config.prior_sigma_rad)),
                                nullptr, k.delta.data(), k.centre.data());
     }
   }
-  if (problem.HasParameterBlock(we.data()))
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SmallCorrectionCost, 6, 3, 3>(
-                                 new SmallCorrectionCost(config.hand_eye_sigma_m, config.hand_eye_sigma_rad)),
-                             nullptr, we.data(), te.data());
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::SPARSE_SCHUR;
   o.max_num_iterations = config.max_iterations;
@@ -89,7 +79,6 @@ BaResult bundle_adjust(BaProblem& p, const BaConfig& config) {
   for (size_t i = 0; i < p.keyframes.size(); ++i)
     if (!p.keyframes[i].fixed) p.keyframes[i].T_world_camera = from_params(poses[i]);
   for (size_t i = 0; i < p.points.size(); ++i) p.points[i].X = X[i];
-  if (config.estimate_hand_eye) p.hand_eye = geo::make_pose(geo::exp_rotation(we), te);
   result.final_rms_px = rms_px(p, config, &result.error_px);
   return result;
 }

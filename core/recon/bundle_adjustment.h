@@ -40,15 +40,9 @@ struct BaConfig {
   // Asked between iterations; true stops the solve early, keeping what it has reached (the
   // mapper stops a global adjustment when a new keyframe waits).
   std::function<bool()> stop;
-  // Estimate the hand-eye correction (the camera's offset from where the arm's kinematics
-  // put it), held to within these sigmas of none.
-  bool estimate_hand_eye = false;
-  double hand_eye_sigma_m = 0.01;
-  double hand_eye_sigma_rad = 0.035;
 };
 
 struct BaProblem {
-  geo::Pose hand_eye = geo::Pose::Identity();   // the camera is at T_world_prior * hand_eye
   std::vector<BaKeyframe> keyframes;
   std::vector<BaPoint> points;
   std::vector<BaObservation> observations;

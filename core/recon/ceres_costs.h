@@ -94,48 +94,4 @@ struct PosePriorCost {
   double inv_m, inv_rad;
 };
 
-// The same prior through a hand-eye correction E = (exp(we), te) that the adjustment
-// estimates: the arm says T_world_prior, the camera is at T_world_prior E.
-struct HandEyePriorCost {
-  HandEyePriorCost(const geo::Mat3& R0_cw, const geo::Pose& T_world_prior, double sigma_m, double sigma_rad)
-      : E0(R0_cw * T_world_prior.linear()), R_p(T_world_prior.linear()), c(T_world_prior.translation()),
-        inv_m(1.0 / sigma_m), inv_rad(1.0 / sigma_rad) {}
-  template <typename T>
-  bool operator()(const T* delta, const T* centre, const T* we, const T* te, T* r) const {
-    T D[9], W[9], DE[9], M[9];
-    ceres::AngleAxisToRotationMatrix(delta, ceres::RowMajorAdapter3x3(D));
-    ceres::AngleAxisToRotationMatrix(we, ceres::RowMajorAdapter3x3(W));
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j)
-        DE[3 * i + j] = D[3 * i + 0] * T(E0(0, j)) + D[3 * i + 1] * T(E0(1, j)) + D[3 * i + 2] * T(E0(2, j));
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) M[3 * i + j] = DE[3 * i + 0] * W[j] + DE[3 * i + 1] * W[3 + j] + DE[3 * i + 2] * W[6 + j];
-    ceres::RotationMatrixToAngleAxis(ceres::RowMajorAdapter3x3(static_cast<const T*>(M)), r);
-    for (int i = 0; i < 3; ++i) {
-      r[i] *= T(inv_rad);
-      const T c_prior = T(c[i]) + T(R_p(i, 0)) * te[0] + T(R_p(i, 1)) * te[1] + T(R_p(i, 2)) * te[2];
-      r[3 + i] = (centre[i] - c_prior) * T(inv_m);
-    }
-    return true;
-  }
-  geo::Mat3 E0, R_p;
-  geo::Vec3 c;
-  double inv_m, inv_rad;
-};
-
-// A weak prior that the hand-eye calibration is nearly right, so that the correction stays
-// determined when the motion does not (a pure translation does not show a rotation error).
-struct SmallCorrectionCost {
-  SmallCorrectionCost(double sigma_m, double sigma_rad) : inv_m(1.0 / sigma_m), inv_rad(1.0 / sigma_rad) {}
-  template <typename T>
-  bool operator()(const T* we, const T* te, T* r) const {
-    for (int i = 0; i < 3; ++i) {
-      r[i] = we[i] * T(inv_rad);
-      r[3 + i] = te[i] * T(inv_m);
-    }
-    return true;
-  }
-  double inv_m, inv_rad;
-};
-
 }  // namespace pd::recon

@@ -161,7 +161,6 @@ std::vector<MapEvent> Map::take_events() { return std::exchange(pending_, {}); }
 std::shared_ptr<const MapSnapshot> Map::snapshot() const {
   auto s = std::make_shared<MapSnapshot>();
   s->version = sequence_;
-  s->hand_eye = hand_eye_;
   s->points.reserve(points_.size());
   for (const auto& [id, p] : points_) {
     s->point_index[id] = s->points.size();

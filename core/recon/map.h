@@ -88,7 +88,6 @@ struct SnapshotPoint {
 
 struct MapSnapshot {
   uint64_t version = 0;       // the sequence of the last event it includes
-  geo::Pose hand_eye = geo::Pose::Identity();   // the correction: the camera is at T_world_prior * hand_eye
   std::vector<SnapshotPoint> points;
   std::vector<Keyframe> keyframes;
   std::unordered_map<PointId, size_t> point_index;
@@ -106,8 +105,6 @@ class Map {
   void remove_observation(PointId id, KeyframeId kf);
   void set_keyframe_pose(KeyframeId id, const geo::Pose& T);
   void refresh_depth(KeyframeId id);
-  const geo::Pose& hand_eye() const { return hand_eye_; }
-  void set_hand_eye(const geo::Pose& E) { hand_eye_ = E; }
 
   const std::unordered_map<PointId, MapPoint>& points() const { return points_; }
   std::unordered_map<PointId, MapPoint>& points() { return points_; }
@@ -134,7 +131,6 @@ class Map {
   KeyframeId next_keyframe_ = 1;
   uint64_t sequence_ = 0;
   std::vector<MapEvent> pending_;
-  geo::Pose hand_eye_ = geo::Pose::Identity();
 };
 
 }  // namespace pd::recon

@@ -6,7 +6,6 @@
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
-#include <cstdio>
 
 #include "core/recon/triangulation.h"
 
@@ -148,10 +147,7 @@ void Mapper::adjust_and_cull(Map& map, const std::vector<KeyframeId>& local, con
   if (p.observations.empty()) return;
   BaConfig ba = config;
   ba.focal_px = map.keyframe(local.front())->image->camera.fx;
-  p.hand_eye = map.hand_eye();
   stats.ba = bundle_adjust(p, ba);
-  if (ba.estimate_hand_eye) map.set_hand_eye(p.hand_eye);
-  if (getenv("PD_BADBG")) fprintf(stderr, "BA %zu kf %zu pts %zu obs: rms %.2f -> %.2f px, %d it, conv %d\n", p.keyframes.size(), p.points.size(), p.observations.size(), stats.ba.initial_rms_px, stats.ba.final_rms_px, stats.ba.iterations, stats.ba.converged);
 
   for (const auto& k : p.keyframes)
     if (!k.fixed) {
@@ -206,7 +202,6 @@ MappingStats Mapper::adjust_globally(Map& map, std::function<bool()> stop) {
     BaConfig ba = config_.ba;
     ba.max_iterations = config_.global_iterations;
     ba.stop = std::move(stop);
-    ba.estimate_hand_eye = config_.estimate_hand_eye;
     adjust_and_cull(map, all, ba, stats);
   }
   stats.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -25,7 +25,6 @@ struct MapperConfig {
   double min_depth_m = 0.1, max_depth_m = 3.0;
   int point_limit = 1000000;
   int global_iterations = 10;
-  bool estimate_hand_eye = false;   // in the global adjustment
   int global_every = 5;             // keyframes between global adjustments (without a mapping thread)
 };
 

@@ -111,9 +111,8 @@ TrackResult Tracker::track(const cv::Mat& grey, const geo::Pose& prior, const Ma
   f = extractor_.extract(grey, config_.camera);
   TrackResult r;
   r.features = static_cast<int>(f.size());
-  // The arm's pose through the map's hand-eye correction, then what vision said last.
-  const geo::Pose corrected = prior * map.hand_eye;
-  const geo::Pose predicted = correction_ * corrected;
+  // The arm's pose corrected by what vision said last.
+  const geo::Pose predicted = correction_ * prior;
   r.T_world_camera = predicted;
   const PosePrior kinematic{predicted, config_.prior_sigma_m * tracking_prior_scale(), config_.prior_sigma_rad * tracking_prior_scale()};
   std::vector<geo::Pose> keyframe_poses;
@@ -169,7 +168,7 @@ TrackResult Tracker::track(const cv::Mat& grey, const geo::Pose& prior, const Ma
   r.state = state_;
   r.T_world_camera = e->T_world_camera;
   r.inliers = e->inliers;
-  correction_ = e->T_world_camera * corrected.inverse();
+  correction_ = e->T_world_camera * prior.inverse();
   std::vector<double> depths;
   const geo::Pose T_cw = e->T_world_camera.inverse();
   for (size_t i = 0; i < c.size(); ++i)

@@ -48,6 +48,24 @@ nlohmann::json metrics_json(const SimOptions& o, const SimResult& r) {
   j["timing"] = {{"predict_ms_p50", percentile(r.predict_ms, 0.50)},
                  {"predict_ms_p99", percentile(r.predict_ms, 0.99)}};
   j["counters"] = r.counters;
+  // Null figures when the reconstruction is off or saw too little to score.
+  const auto& rf = r.recon;
+  auto value = [&](double v) { return rf.enabled ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  auto count = [&](uint64_t v) { return rf.enabled ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  j["recon"] = {{"ate_cm", value(rf.ate_cm)},
+                {"kinematics_ate_cm", value(rf.kinematics_ate_cm)},
+                {"point_err_cm", value(rf.point_err_cm)},
+                {"points", count(rf.points)},
+                {"keyframes", count(rf.keyframes)},
+                {"tracking_ms_p50", value(percentile(rf.tracking_ms, 0.50))},
+                {"tracking_ms_p99", value(percentile(rf.tracking_ms, 0.99))},
+                {"lost_frames", count(rf.lost_frames)},
+                {"frames", count(rf.frames)},
+                {"relocalisations", count(rf.relocalisations)},
+                {"bootstrap_frames", count(rf.bootstrap_frames)},
+                {"keyframes_skipped_busy", count(rf.keyframes_skipped_busy)},
+                {"global_adjustments", count(rf.global_adjustments)},
+                {"mapping_ms_p50", value(percentile(rf.mapping_ms, 0.50))}};
   return j;
 }
 

@@ -121,8 +121,8 @@ int main(int argc, char** argv) {
   }
   const auto& m = metrics["modes"];
   // null (no frames to average over) prints as n/a.
-  auto fig = [](const nlohmann::json& v, const char* f) {
-    return v.is_number() && std::isfinite(v.get<double>()) ? fmt::format(fmt::runtime(f), v.get<double>())
+  auto fig = [](const nlohmann::json& v, const char* f, double scale = 1.0) {
+    return v.is_number() && std::isfinite(v.get<double>()) ? fmt::format(fmt::runtime(f), v.get<double>() * scale)
                                                            : std::string("n/a");
   };
   fmt::print("pd-sim: {} frames ({} moving) on {}\n", result->frames, result->moving_frames, result->renderer);
@@ -133,6 +133,13 @@ int main(int argc, char** argv) {
                  fig(m[name]["ssim_moving"], "{:.3f}"));
   fmt::print("  predict p50 {} ms, p99 {} ms\n", fig(metrics["timing"]["predict_ms_p50"], "{:.2f}"),
              fig(metrics["timing"]["predict_ms_p99"], "{:.2f}"));
+  const auto& rc = metrics["recon"];
+  if (result->recon.enabled)
+    fmt::print("  recon    ATE {} mm (kinematics {}), points {} (median error {} mm), {} keyframes, {} lost frames, "
+               "tracking p50 {} ms, p99 {} ms\n",
+               fig(rc["ate_cm"], "{:.2f}", 10.0), fig(rc["kinematics_ate_cm"], "{:.2f}", 10.0), rc["points"].dump(),
+               fig(rc["point_err_cm"], "{:.2f}", 10.0), rc["keyframes"].dump(), rc["lost_frames"].dump(),
+               fig(rc["tracking_ms_p50"], "{:.1f}"), fig(rc["tracking_ms_p99"], "{:.1f}"));
   fmt::print("wrote {} and {} frames in {}/frames\n", path, result->saved_frames.size(), o.out_dir);
   return 0;
 }

@@ -43,6 +43,13 @@ class Reader {
     }
     return {};
   }
+  std::expected<void, std::string> boolean(const char* key, bool& out) {
+    seen_.insert(key);
+    if (!j_.contains(key)) return {};
+    if (!j_[key].is_boolean()) return std::unexpected(fmt::format("{}{}: expected true or false", path_, key));
+    out = j_[key].get<bool>();
+    return {};
+  }
   std::expected<void, std::string> text(const char* key, std::string& out, std::initializer_list<const char*> allowed) {
     seen_.insert(key);
     if (!j_.contains(key)) return {};
@@ -98,7 +105,14 @@ nlohmann::json to_json(const RigConfig& c) {
           {"camera", {{"fps", c.camera_fps}, {"noise_sigma", c.camera_noise_sigma}, {"blur_sigma_px", c.camera_blur_sigma_px}}},
           {"teleop", {{"translation_scale", c.teleop_translation_scale}, {"rotation_scale", c.teleop_rotation_scale}}},
           {"link", {{"up_share", c.link_up_share}}},
-          {"predict", {{"plane_depth_fraction_of_reach", c.plane_depth_fraction_of_reach}}}};
+          {"predict", {{"plane_depth_fraction_of_reach", c.plane_depth_fraction_of_reach}}},
+          {"recon",
+           {{"enabled", c.recon_enabled},
+            {"kinematic_noise",
+             {{"sigma_m", c.kinematic_noise.sigma_m},
+              {"sigma_deg", c.kinematic_noise.sigma_deg},
+              {"hand_eye_error_m", c.kinematic_noise.hand_eye_error_m},
+              {"hand_eye_error_deg", c.kinematic_noise.hand_eye_error_deg}}}}}};
 }
 
 namespace {
@@ -150,6 +164,19 @@ std::expected<RigConfig, std::string> read(const nlohmann::json& j) {
     PD_TRY(p);
     PD_TRY(p->number("plane_depth_fraction_of_reach", c.plane_depth_fraction_of_reach, 0.05, 2.0));
     PD_TRY(p->no_unknown_keys());
+  }
+  {
+    auto r = root.object("recon");
+    PD_TRY(r);
+    PD_TRY(r->boolean("enabled", c.recon_enabled));
+    auto n = r->object("kinematic_noise");
+    PD_TRY(n);
+    PD_TRY(n->number("sigma_m", c.kinematic_noise.sigma_m, 0.0, 0.1));
+    PD_TRY(n->number("sigma_deg", c.kinematic_noise.sigma_deg, 0.0, 10.0));
+    PD_TRY(n->number("hand_eye_error_m", c.kinematic_noise.hand_eye_error_m, 0.0, 0.1));
+    PD_TRY(n->number("hand_eye_error_deg", c.kinematic_noise.hand_eye_error_deg, 0.0, 10.0));
+    PD_TRY(n->no_unknown_keys());
+    PD_TRY(r->no_unknown_keys());
   }
   PD_TRY(root.no_unknown_keys());
   if ((c.home_eye_m - c.home_target_m).norm() < 1e-3)

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "console/sim/kinematic_noise.h"
 #include "core/geometry/pose.h"
 
 namespace pd::sim {
@@ -29,6 +30,9 @@ struct RigConfig {
   double teleop_rotation_scale = 1.0;
   double link_up_share = 0.5;        // operator -> remote share of the round trip
   double plane_depth_fraction_of_reach = 0.8;
+  // The reconstruction at the remote site, and how wrong the arm's idea of its camera pose is.
+  bool recon_enabled = true;
+  KinematicNoise kinematic_noise;
 
   geo::Pose hand_eye() const;
   geo::Pose home() const;

@@ -2,7 +2,9 @@
 
 #include <malloc.h>
 
+#include <algorithm>
 #include <chrono>
+#include <deque>
 #include <filesystem>
 #include <numbers>
 
@@ -10,12 +12,15 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "console/sim/kinematic_noise.h"
+#include "console/sim/recon_evaluation.h"
 #include "console/sim/scripted_operator.h"
 #include "firmware_iface/candump.h"
 #include "console/sim/standard_motion.h"
 #include "core/geometry/arm_kinematics.h"
 #include "core/predict/image_quality.h"
 #include "core/predict/predictor.h"
+#include "core/recon/reconstruction.h"
 #include "core/render/egl_context.h"
 #include "core/site/operator_site.h"
 #include "core/link/sim_link.h"
@@ -102,7 +107,15 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   mocks::SimArm arm(mocks::SimArmSpec::carrier6(*q_home), &clock);
   drivers::WamDriver wam(arm.bus(), clock, arm_config);
 
-  mocks::SimCameraSource camera_source(clock, **renderer, [&] { return kin.camera_pose(arm.q()); },
+  // What the camera truly saw from, by capture time: the truth the reconstruction is scored on.
+  std::deque<std::pair<TimePoint, geo::Pose>> truth_at_capture;
+  mocks::SimCameraSource camera_source(clock, **renderer,
+                                       [&] {
+                                         const geo::Pose p = kin.camera_pose(arm.q());
+                                         truth_at_capture.emplace_back(clock.now(), p);
+                                         if (truth_at_capture.size() > 256) truth_at_capture.pop_front();
+                                         return p;
+                                       },
                                        {o.rig.camera_fps, o.rig.camera_noise_sigma, o.seed});
   drivers::CameraDriver camera_driver(camera_source, 0);
 
@@ -110,6 +123,37 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   site::RemoteConfig remote_config;
   remote_config.camera = camera;
   site::RemoteSite remote(clock, wam, camera_driver, kin, link.remote_end(), remote_config);
+
+  // The reconstruction at the remote site, on each frame with the arm's (noisy) idea of the
+  // camera pose; its mapping runs on its own thread, as on the rig.
+  std::unique_ptr<recon::Reconstruction> reconstruction;
+  NoisyKinematics noisy(o.rig.kinematic_noise, o.seed);
+  std::vector<geo::Vec3> recon_truth, recon_estimate, recon_kinematic;
+  if (o.rig.recon_enabled) {
+    recon::ReconConfig rc;
+    rc.tracker.camera = camera;
+    rc.tracker.prior_sigma_m = std::max(o.rig.kinematic_noise.sigma_m, 1e-4);
+    rc.tracker.prior_sigma_rad = std::max(o.rig.kinematic_noise.sigma_deg, 0.01) * kDeg;
+    rc.mapper.ba.prior_sigma_m = rc.tracker.prior_sigma_m;
+    rc.mapper.ba.prior_sigma_rad = rc.tracker.prior_sigma_rad;
+    reconstruction = std::make_unique<recon::Reconstruction>(rc);
+    remote.set_frame_observer([&](const drivers::Frame& f, const geo::Pose& T_kinematic) {
+      // The camera's own pose at capture is the truth; the arm reports it with its errors.
+      const auto it = std::find_if(truth_at_capture.rbegin(), truth_at_capture.rend(),
+                                   [&](const auto& e) { return e.first <= f.capture_time; });
+      if (it == truth_at_capture.rend()) return;
+      const geo::Pose reported = noisy.report(T_kinematic);
+      const cv::Mat rgb(f.image.height, f.image.width, f.image.channels == 3 ? CV_8UC3 : CV_8UC1,
+                        const_cast<uint8_t*>(f.image.pixels.data()));
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto r = reconstruction->process(rgb, f.capture_time, reported);
+      result.recon.tracking_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      recon_truth.push_back(it->second.translation());
+      recon_estimate.push_back(r.T_world_camera.translation());
+      recon_kinematic.push_back(reported.translation());
+    });
+  }
   // The bus traffic as candump -L would log it from a real interface, timed from the start.
   std::FILE* can_log = nullptr;
   bool can_log_failed = false;
@@ -200,6 +244,25 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
     }
   }
   remote.stop();
+  if (reconstruction) {
+    reconstruction->wait_idle();
+    auto& rf = result.recon;
+    rf.enabled = true;
+    const auto snap = reconstruction->snapshot();
+    const auto c = reconstruction->counters();
+    rf.ate_cm = trajectory_error_m(recon_estimate, recon_truth) * 100;
+    rf.kinematics_ate_cm = trajectory_error_m(recon_kinematic, recon_truth) * 100;
+    rf.point_err_cm = median(point_errors_m(*snap, scene)) * 100;
+    rf.points = snap->points.size();
+    rf.keyframes = snap->keyframes.size();
+    rf.frames = c.frames;
+    rf.lost_frames = c.lost;
+    rf.relocalisations = c.relocalisations;
+    rf.bootstrap_frames = c.bootstrapping;
+    rf.keyframes_skipped_busy = c.keyframes_skipped_busy;
+    rf.global_adjustments = c.global_adjustments;
+    for (const auto& s : reconstruction->mapping_stats()) rf.mapping_ms.push_back(s.ms);
+  }
 
   const auto ac = wam.counters();
   const auto mc = master.counters();

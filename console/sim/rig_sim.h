@@ -33,6 +33,18 @@ struct ModeScores {
   std::vector<double> psnr, ssim, psnr_moving, ssim_moving;
 };
 
+// The reconstruction's figures against the simulator's truth.
+struct ReconFigures {
+  bool enabled = false;
+  double ate_cm = 0, kinematics_ate_cm = 0;   // camera trajectory error after rigid alignment
+  double point_err_cm = 0;                    // median distance of map points from the surface
+  size_t points = 0, keyframes = 0;
+  std::vector<double> tracking_ms;            // per frame, wall time
+  uint64_t frames = 0, lost_frames = 0, relocalisations = 0, bootstrap_frames = 0;
+  uint64_t keyframes_skipped_busy = 0, global_adjustments = 0;
+  std::vector<double> mapping_ms;             // per keyframe
+};
+
 struct SimResult {
   int frames = 0;
   int moving_frames = 0;
@@ -42,6 +54,7 @@ struct SimResult {
   std::map<std::string, double> counters;    // driver, link and site counters, for the record
   std::string renderer;
   std::vector<std::string> saved_frames;
+  ReconFigures recon;
 };
 
 using Progress = std::function<void(double fraction)>;

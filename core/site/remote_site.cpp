@@ -137,6 +137,7 @@ void RemoteSite::camera_tick() {
   const drivers::Frame& frame = **f;
   const auto pose = camera_pose_at(frame.capture_time - config_.camera_latency);
   if (!pose) return;
+  if (observer_) observer_(frame, *pose);
   link::msg::Envelope e;
   auto* m = e.mutable_frame();
   m->set_sequence(frame.sequence);

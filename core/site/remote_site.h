@@ -3,6 +3,7 @@
 // link, limits their speed, solves the arm's kinematics and drives the arm; stamps every
 // camera frame with the pose it was taken from and sends it to the operator.
 #include <deque>
+#include <functional>
 #include <optional>
 
 #include "core/geometry/arm_kinematics.h"
@@ -50,6 +51,10 @@ class RemoteSite {
   const std::string& last_error() const { return last_error_; }
   // The camera pose from the measured joint angles at time t (interpolated).
   std::optional<geo::Pose> camera_pose_at(TimePoint t) const;
+  // Called with every frame and the kinematic camera pose at its capture, on the camera
+  // tick's thread (the reconstruction's input).
+  using FrameObserver = std::function<void(const drivers::Frame&, const geo::Pose& T_world_camera)>;
+  void set_frame_observer(FrameObserver f) { observer_ = std::move(f); }
 
  private:
   void take_commands();
@@ -68,6 +73,7 @@ class RemoteSite {
   TimePoint next_arm_state_{};
   RemoteCounters counters_;
   std::string last_error_;
+  FrameObserver observer_;
 };
 
 }  // namespace pd::site

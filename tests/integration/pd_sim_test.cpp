@@ -43,6 +43,17 @@ TEST(PdSim, PlaneWarpBeatsDelayedVideoByTwoDecibelsWhileMoving) {
   EXPECT_EQ(r->counters.at("master.unreachable_samples"), 0);
   EXPECT_EQ(r->counters.at("remote.ik_failures"), 0);
   EXPECT_GT(r->counters.at("remote.commands"), 900);
+  // The reconstruction on the remote site's frames, with 1 mm / 0.2 deg kinematic noise and
+  // a 3 mm / 0.3 deg hand-eye error: better than the kinematics, never lost.
+  const auto& rf = r->recon;
+  ASSERT_TRUE(rf.enabled);
+  EXPECT_LT(rf.ate_cm, rf.kinematics_ate_cm);
+  EXPECT_LT(rf.ate_cm, 0.5);
+  EXPECT_LT(rf.point_err_cm, 1.0);
+  EXPECT_EQ(rf.lost_frames, 0u);
+  EXPECT_GT(rf.frames, 280u);
+  EXPECT_GT(rf.keyframes, 5u);
+  EXPECT_GT(rf.points, 500u);
   std::filesystem::remove_all(o.out_dir);
 }
 
@@ -64,6 +75,8 @@ TEST(PdSim, SameSeedSameFiguresAndTheMetricsContract) {
     for (const char* k : {"psnr_db", "ssim", "psnr_db_moving", "ssim_moving"}) EXPECT_TRUE(ja["modes"][mode].contains(k));
   EXPECT_TRUE(ja["timing"].contains("predict_ms_p50"));
   EXPECT_TRUE(ja["timing"].contains("predict_ms_p99"));
+  for (const char* k : {"ate_cm", "point_err_cm", "points", "keyframes", "tracking_ms_p50", "tracking_ms_p99", "lost_frames"})
+    EXPECT_TRUE(ja["recon"].contains(k)) << k;
   EXPECT_FALSE(a->saved_frames.empty());
   for (const auto& f : a->saved_frames) EXPECT_GT(std::filesystem::file_size(f), 10000u) << f;
   const std::string path = o.out_dir + "/metrics.json";

@@ -63,3 +63,7 @@ add_library(pd_recon STATIC
   recon/reconstruction.cpp)
 target_link_libraries(pd_recon PUBLIC pd_geometry pd_drivers pd_opencv opencv_features2d opencv_calib3d fmt::fmt
   PRIVATE Ceres::ceres ZLIB::ZLIB)
+
+# The carving that follows the reconstruction's events.
+add_library(pd_carve_follower STATIC carve/map_follower.cpp)
+target_link_libraries(pd_carve_follower PUBLIC pd_carve pd_recon)

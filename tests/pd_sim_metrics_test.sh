@@ -17,7 +17,8 @@ for mode in ("delayed", "plane"):
         assert k in m["modes"][mode], (mode, k)
 for k in ("predict_ms_p50", "predict_ms_p99"):
     assert k in m["timing"], k
-for k in ("ate_cm", "point_err_cm", "points", "keyframes", "tracking_ms_p50", "tracking_ms_p99", "lost_frames"):
+for k in ("ate_cm", "point_err_cm", "points", "keyframes", "tracking_ms_p50", "tracking_ms_p99", "lost_frames",
+          "mesh_facets"):
     assert k in m["recon"], k
 if sys.argv[2] == "empty":
     assert m["frames"] == 0 and m["modes"]["plane"]["psnr_db"] is None, m["modes"]

@@ -65,7 +65,14 @@ nlohmann::json metrics_json(const SimOptions& o, const SimResult& r) {
                 {"bootstrap_frames", count(rf.bootstrap_frames)},
                 {"keyframes_skipped_busy", count(rf.keyframes_skipped_busy)},
                 {"global_adjustments", count(rf.global_adjustments)},
-                {"mapping_ms_p50", value(percentile(rf.mapping_ms, 0.50))}};
+                {"mapping_ms_p50", value(percentile(rf.mapping_ms, 0.50))},
+                {"mesh_facets", count(rf.mesh_facets)},
+                {"mesh_err_cm", value(rf.mesh_err_cm)},
+                {"mesh_err_p95_cm", value(rf.mesh_err_p95_cm)},
+                {"carve_moves", count(rf.carve_moves)},
+                {"carve_ms_p50", value(percentile(rf.carve_ms, 0.50))},
+                {"carve_ms_p99", value(percentile(rf.carve_ms, 0.99))},
+                {"carve_refused", count(rf.carve_refused)}};
   return j;
 }
 

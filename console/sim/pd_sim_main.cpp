@@ -140,6 +140,10 @@ int main(int argc, char** argv) {
                fig(rc["ate_cm"], "{:.2f}", 10.0), fig(rc["kinematics_ate_cm"], "{:.2f}", 10.0), rc["points"].dump(),
                fig(rc["point_err_cm"], "{:.2f}", 10.0), rc["keyframes"].dump(), rc["lost_frames"].dump(),
                fig(rc["tracking_ms_p50"], "{:.1f}"), fig(rc["tracking_ms_p99"], "{:.1f}"));
+  if (result->recon.enabled)
+    fmt::print("  carving  {} facets (median {} mm from the surface), {} per frame p50, written to {}\n",
+               rc["mesh_facets"].dump(), fig(rc["mesh_err_cm"], "{:.1f}", 10.0), fig(rc["carve_ms_p50"], "{:.1f} ms"),
+               result->recon.mesh_path);
   fmt::print("wrote {} and {} frames in {}/frames\n", path, result->saved_frames.size(), o.out_dir);
   return 0;
 }

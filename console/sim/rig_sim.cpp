@@ -20,6 +20,7 @@
 #include "core/geometry/arm_kinematics.h"
 #include "core/predict/image_quality.h"
 #include "core/predict/predictor.h"
+#include "core/carve/map_follower.h"
 #include "core/recon/reconstruction.h"
 #include "core/render/egl_context.h"
 #include "core/site/operator_site.h"
@@ -72,6 +73,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   fs::create_directories(fs::path(o.out_dir) / "frames", ec);
   if (ec) return std::unexpected(fmt::format("{}: cannot create: {}", o.out_dir, ec.message()));
   fs::remove(fs::path(o.out_dir) / "metrics.json", ec);
+  fs::remove(fs::path(o.out_dir) / "mesh.ply", ec);
   for (const auto& e : fs::directory_iterator(fs::path(o.out_dir) / "frames", ec))
     if (e.path().extension() == ".png" && e.path().filename().string().starts_with("frame_")) fs::remove(e.path(), ec);
 
@@ -129,6 +131,17 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   std::unique_ptr<recon::Reconstruction> reconstruction;
   NoisyKinematics noisy(o.rig.kinematic_noise, o.seed);
   std::vector<geo::Vec3> recon_truth, recon_estimate, recon_kinematic;
+  // The bench and the space the camera moves in; a point outside is refused by the carver.
+  carve::MapFollower carving(carve::WorkingVolume{{-0.9, -0.8, -0.2}, {0.9, 0.8, 1.3}, 0.5});
+  auto follow_map = [&] {
+    auto events = reconstruction->events_since(carving.last_sequence());
+    if (!events) return;   // the log is a million events long: not in a run like this
+    const auto t0 = std::chrono::steady_clock::now();
+    carving.apply(*events);
+    if (!events->empty())
+      result.recon.carve_ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  };
   if (o.rig.recon_enabled) {
     recon::ReconConfig rc;
     rc.tracker.camera = camera;
@@ -152,6 +165,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
       recon_truth.push_back(it->second.translation());
       recon_estimate.push_back(r.T_world_camera.translation());
       recon_kinematic.push_back(reported.translation());
+      follow_map();
     });
   }
   // The bus traffic as candump -L would log it from a real interface, timed from the start.
@@ -262,6 +276,18 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
     rf.keyframes_skipped_busy = c.keyframes_skipped_busy;
     rf.global_adjustments = c.global_adjustments;
     for (const auto& s : reconstruction->mapping_stats()) rf.mapping_ms.push_back(s.ms);
+    follow_map();
+    const carve::Mesh mesh = carving.carver().mesh();
+    rf.mesh_facets = mesh.triangles.size();
+    rf.carve_refused = carving.counters().refused;
+    rf.carve_moves = carving.counters().moves_applied;
+    std::vector<double> facet_errors;
+    for (const auto& t : mesh.triangles)
+      facet_errors.push_back(scene.distance_to_surface((mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3.0));
+    rf.mesh_err_cm = median(facet_errors) * 100;
+    rf.mesh_err_p95_cm = percentile(facet_errors, 0.95) * 100;
+    rf.mesh_path = (fs::path(o.out_dir) / "mesh.ply").string();
+    if (auto w = carve::write_ply(mesh, rf.mesh_path); !w) return std::unexpected("the carved mesh: " + w.error());
   }
 
   const auto ac = wam.counters();

@@ -43,6 +43,12 @@ struct ReconFigures {
   uint64_t frames = 0, lost_frames = 0, relocalisations = 0, bootstrap_frames = 0;
   uint64_t keyframes_skipped_busy = 0, global_adjustments = 0;
   std::vector<double> mapping_ms;             // per keyframe
+  // The carved surface that follows the map.
+  size_t mesh_facets = 0;
+  double mesh_err_cm = 0, mesh_err_p95_cm = 0;   // distance of facet centroids from the surface: median, p95
+  std::vector<double> carve_ms;               // applying each frame's map events
+  uint64_t carve_refused = 0, carve_moves = 0;
+  std::string mesh_path;
 };
 
 struct SimResult {

@@ -54,6 +54,11 @@ TEST(PdSim, PlaneWarpBeatsDelayedVideoByTwoDecibelsWhileMoving) {
   EXPECT_GT(rf.frames, 280u);
   EXPECT_GT(rf.keyframes, 5u);
   EXPECT_GT(rf.points, 500u);
+  // The carving that follows the map: a surface within 2 cm of the bench, written out.
+  EXPECT_GT(rf.mesh_facets, 1000u);
+  EXPECT_LT(rf.mesh_err_cm, 1.0);
+  EXPECT_LT(rf.mesh_err_p95_cm, 2.5);   // 1.65-1.80 cm on seeds 1-3; the mapping thread makes runs differ
+  EXPECT_GT(std::filesystem::file_size(rf.mesh_path), 10000u);
   std::filesystem::remove_all(o.out_dir);
 }
 

@@ -55,6 +55,8 @@ void MapFollower::apply(const std::vector<recon::MapEvent>& events) {
         break;
       case K::PoseRefined:
         break;   // rays keep the origin they were carved from; the next observations use the new one
+      case K::ObservationRemoved:
+        break;   // the carver has no single-ray removal; the ray stays until its point goes
     }
   }
 }

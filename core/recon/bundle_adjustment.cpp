@@ -62,7 +62,8 @@ BaResult bundle_adjust(BaProblem& p, const BaConfig& config) {
     } else {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PosePriorCost, 6, 3, 3>(new PosePriorCost(
                                    k.R0_cw, p.keyframes[i].T_world_prior, config.prior_sigma_m, config.prior_sigma_rad)),
-                               nullptr, k.delta.data(), k.centre.data());
+                               // As in tracking: one keyframe from a knocked mount must not drag the map.
+                               new ceres::CauchyLoss(3.0), k.delta.data(), k.centre.data());
     }
   }
   ceres::Solver::Options o;

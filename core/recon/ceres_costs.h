@@ -38,7 +38,8 @@ void to_camera(const geo::Mat3& R0, const T* delta, const T* centre, const T* X,
   ceres::AngleAxisRotatePoint(delta, y, out);
 }
 
-// Reprojection on the normalized plane, scaled to pixels over the feature's sigma.
+// Reprojection on the normalized plane, in pixels over one sigma for every feature (a
+// corner from a coarser pyramid level is weighed the same as one from the full image).
 struct PointCost {
   PointCost(const geo::Mat3& R0, const Eigen::Vector2d& x, double scale) : R0(R0), x(x), scale(scale) {}
   template <typename T>

@@ -12,6 +12,7 @@ const char* event_name(MapEventKind k) {
     case MapEventKind::KeyframeAdded: return "keyframe_added";
     case MapEventKind::PoseRefined: return "pose_refined";
     case MapEventKind::ObservationAdded: return "observation_added";
+    case MapEventKind::ObservationRemoved: return "observation_removed";
     case MapEventKind::MapReset: return "map_reset";
   }
   return "?";
@@ -76,8 +77,9 @@ void Map::remove_point(PointId id) {
   emit(MapEventKind::PointRemoved, id);
 }
 
-void Map::add_keyframe(Keyframe kf) {
+bool Map::add_keyframe(Keyframe kf) {
   const KeyframeId id = kf.id();
+  if (keyframe_index_.contains(id) || kf.point_of.size() != kf.image->features.size()) return false;
   next_keyframe_ = std::max(next_keyframe_, id + 1);
   MapEvent& e = emit(MapEventKind::KeyframeAdded, id);
   e.keyframe = id;
@@ -98,31 +100,41 @@ void Map::add_keyframe(Keyframe kf) {
   keyframe_index_[id] = keyframes_.size();
   keyframes_.push_back(std::move(kf));
   refresh_depth(id);
+  return true;
 }
 
-void Map::add_observation(PointId id, Observation o) {
+bool Map::add_observation(PointId id, Observation o) {
   auto it = points_.find(id);
   Keyframe* kf = keyframe(o.keyframe);
-  if (it == points_.end() || !kf) return;
+  if (it == points_.end() || !kf || o.feature < 0 || static_cast<size_t>(o.feature) >= kf->point_of.size() ||
+      kf->point_of[static_cast<size_t>(o.feature)] != 0)
+    return false;
   kf->point_of[static_cast<size_t>(o.feature)] = id;
   it->second.observations.push_back(o);
   MapEvent& e = emit(MapEventKind::ObservationAdded, id);
   e.keyframe = o.keyframe;
   e.position = kf->T_world_camera.translation();
+  return true;
 }
 
 void Map::remove_observation(PointId id, KeyframeId kf_id) {
   auto it = points_.find(id);
   if (it == points_.end()) return;
   auto& obs = it->second.observations;
+  bool removed = false;
   for (auto o = obs.begin(); o != obs.end();) {
     if (o->keyframe == kf_id) {
-      if (Keyframe* kf = keyframe(kf_id)) kf->point_of[static_cast<size_t>(o->feature)] = 0;
+      if (Keyframe* kf = keyframe(kf_id)) {
+        auto& slot = kf->point_of[static_cast<size_t>(o->feature)];
+        if (slot == id) slot = 0;
+      }
       o = obs.erase(o);
+      removed = true;
     } else {
       ++o;
     }
   }
+  if (removed) emit(MapEventKind::ObservationRemoved, id).keyframe = kf_id;
 }
 
 void Map::set_keyframe_pose(KeyframeId id, const geo::Pose& T) {

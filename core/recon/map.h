@@ -54,7 +54,6 @@ struct MapPoint {
   Descriptor descriptor{};            // from its newest observation
   std::vector<Observation> observations;
   KeyframeId first_keyframe = 0;
-  uint32_t predicted = 0, found = 0;  // times tracking expected it in view, and matched it
 };
 
 enum class MapEventKind : uint8_t {
@@ -64,6 +63,7 @@ enum class MapEventKind : uint8_t {
   KeyframeAdded,   // id, position (camera centre), points: what it sees
   PoseRefined,     // id (a keyframe), position (its new camera centre)
   ObservationAdded,// id (a point), keyframe, position: the keyframe's centre (a new ray)
+  ObservationRemoved,  // id (a point), keyframe: bundle adjustment could not explain it
   MapReset,        // a map was loaded: everything before is void
 };
 
@@ -100,8 +100,10 @@ class Map {
   void move_point(PointId id, const geo::Vec3& X);
   void remove_point(PointId id);
   KeyframeId next_keyframe_id() const { return next_keyframe_; }
-  void add_keyframe(Keyframe kf);
-  void add_observation(PointId id, Observation o);
+  // False, changing nothing, when a keyframe with its id is already in the map.
+  bool add_keyframe(Keyframe kf);
+  // False when the feature already is another point, or either is unknown.
+  bool add_observation(PointId id, Observation o);
   void remove_observation(PointId id, KeyframeId kf);
   void set_keyframe_pose(KeyframeId id, const geo::Pose& T);
   void refresh_depth(KeyframeId id);

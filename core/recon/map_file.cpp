@@ -4,8 +4,12 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <bit>
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
+#include <set>
+#include <tuple>
 #include <fstream>
 #include <iterator>
 #include <unordered_set>
@@ -17,8 +21,29 @@
 namespace pd::recon {
 namespace {
 
+// Numbers are written as the machine holds them; every machine this runs on is little-endian.
+static_assert(std::endian::native == std::endian::little, "the map format is little-endian");
+
 constexpr char kMagic[8] = {'P', 'D', 'M', 'A', 'P', '\r', '\n', '\x1a'};
 constexpr size_t kHeader = 8 + 4 + 8 + 4;
+constexpr int kMaxImageSide = 8192;
+constexpr size_t kFeatureBytes = 2 * 8 + 2 * 8 + 32 + 4 + 4;
+
+// Width, height, bit depth and colour type from a PNG's IHDR, before anything is decoded
+// (a small file can claim a huge image).
+struct PngHeader {
+  uint32_t width = 0, height = 0;
+  uint8_t depth = 0, colour = 0;
+};
+std::optional<PngHeader> png_header(const std::vector<uint8_t>& b) {
+  static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (b.size() < 26 || std::memcmp(b.data(), sig, 8) != 0 || std::memcmp(b.data() + 12, "IHDR", 4) != 0)
+    return std::nullopt;
+  auto be32 = [&](size_t at) {
+    return (uint32_t{b[at]} << 24) | (uint32_t{b[at + 1]} << 16) | (uint32_t{b[at + 2]} << 8) | uint32_t{b[at + 3]};
+  };
+  return PngHeader{be32(16), be32(20), b[24], b[25]};
+}
 
 class Writer {
  public:
@@ -110,7 +135,7 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
     img->capture_time = TimePoint(std::chrono::nanoseconds(t));
     PD_TRY(w, r.get<int32_t>("the image width"));
     PD_TRY(h, r.get<int32_t>("the image height"));
-    if (w <= 0 || h <= 0 || w > 16384 || h > 16384)
+    if (w <= 0 || h <= 0 || w > kMaxImageSide || h > kMaxImageSide)
       return std::unexpected(fmt::format("{}keyframe {}: image size {}x{} is not plausible", where, id, w, h));
     img->camera.width = w;
     img->camera.height = h;
@@ -128,8 +153,10 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
     PD_TRY(prior, r.get_pose("a kinematic pose"));
     img->T_world_prior = prior;
     PD_TRY(depth, r.get<double>("a median depth"));
+    if (!std::isfinite(depth) || depth < 0)
+      return std::unexpected(fmt::format("{}keyframe {}: median depth {} is not a distance", where, id, depth));
     kf.median_depth = depth;
-    PD_TRY(nf, r.get_count("features", 2 * 16 + 2 * 16 + 32 + 4 + 4));
+    PD_TRY(nf, r.get_count("features", kFeatureBytes));
     Features& f = img->features;
     f.pixels.resize(nf);
     f.normalized.resize(nf);
@@ -139,22 +166,31 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
     for (uint32_t i = 0; i < nf; ++i) {
       for (int c = 0; c < 2; ++c) {
         PD_TRY(v, r.get<double>("a feature pixel"));
+        if (!(v >= 0 && v < (c == 0 ? w : h)))
+          return std::unexpected(fmt::format("{}keyframe {} feature {}: pixel {} is outside the image", where, id, i, v));
         f.pixels[i][c] = v;
       }
       for (int c = 0; c < 2; ++c) {
         PD_TRY(v, r.get<double>("a feature ray"));
+        if (!std::isfinite(v)) return std::unexpected(fmt::format("{}keyframe {} feature {}: ray not finite", where, id, i));
         f.normalized[i][c] = v;
       }
       PD_TRY(d, r.get<Descriptor>("a descriptor"));
       f.descriptors[i] = d;
       PD_TRY(o, r.get<int32_t>("an octave"));
+      if (o < 0 || o > 31) return std::unexpected(fmt::format("{}keyframe {} feature {}: octave {}", where, id, i, o));
       f.octave[i] = o;
       PD_TRY(p, r.get<uint32_t>("a feature's point"));
       kf.point_of[i] = p;
     }
     PD_TRY(png, r.get_bytes("the keyframe image"));
+    const auto ihdr = png_header(png);
+    if (!ihdr || ihdr->width != static_cast<uint32_t>(w) || ihdr->height != static_cast<uint32_t>(h) || ihdr->depth != 8 ||
+        (ihdr->colour != 0 && ihdr->colour != 2))
+      return std::unexpected(fmt::format("{}keyframe {}: the image is not an 8-bit grey or RGB {}x{} PNG", where, id, w, h));
     img->rgb = cv::imdecode(png, cv::IMREAD_UNCHANGED);
-    if (img->rgb.empty() || img->rgb.cols != w || img->rgb.rows != h || img->rgb.depth() != CV_8U)
+    if (img->rgb.empty() || img->rgb.cols != w || img->rgb.rows != h || img->rgb.depth() != CV_8U ||
+        (img->rgb.channels() != 1 && img->rgb.channels() != 3))
       return std::unexpected(fmt::format("{}keyframe {}: the image does not decode as {}x{} 8-bit", where, id, w, h));
     if (img->rgb.channels() == 3) {
       cv::cvtColor(img->rgb, img->rgb, cv::COLOR_BGR2RGB);
@@ -170,6 +206,7 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
   PD_TRY(np, r.get_count("points", 4 + 24 + 32 + 4 + 4));
   std::vector<MapPoint> points;
   std::unordered_set<PointId> pids;
+  std::set<std::tuple<KeyframeId, int32_t, PointId>> claimed;   // what the points say they are
   for (uint32_t k = 0; k < np; ++k) {
     MapPoint p;
     PD_TRY(id, r.get<uint32_t>("a point id"));
@@ -183,6 +220,8 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
     PD_TRY(d, r.get<Descriptor>("a point descriptor"));
     p.descriptor = d;
     PD_TRY(first, r.get<uint32_t>("a first keyframe"));
+    if (first != 0 && !by_id.contains(first))
+      return std::unexpected(fmt::format("{}point {}: first keyframe {} is not in the file", where, id, first));
     p.first_keyframe = first;
     PD_TRY(no, r.get_count("observations", 8));
     for (uint32_t j = 0; j < no; ++j) {
@@ -193,15 +232,19 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
           it->second->point_of[static_cast<size_t>(feature)] != id)
         return std::unexpected(fmt::format("{}point {}: observation {} names keyframe {} feature {}, which is not it",
                                            where, id, j, kid, feature));
+      if (!claimed.emplace(kid, feature, id).second)
+        return std::unexpected(fmt::format("{}point {}: observation {} repeats keyframe {} feature {}", where, id, j, kid, feature));
       p.observations.push_back({kid, feature});
     }
     points.push_back(std::move(p));
   }
   if (!r.done()) return std::unexpected(fmt::format("{}{} bytes after the last point", where, bytes.size() - r.at()));
+  // Both directions agree: every feature that names a point is one of that point's observations.
   for (const auto& k : keyframes)
-    for (PointId p : k.point_of)
-      if (p && !pids.contains(p))
-        return std::unexpected(fmt::format("{}keyframe {} names point {}, which the file does not hold", where, k.id(), p));
+    for (size_t i = 0; i < k.point_of.size(); ++i)
+      if (const PointId p = k.point_of[i]; p && !claimed.contains({k.id(), static_cast<int32_t>(i), p}))
+        return std::unexpected(
+            fmt::format("{}keyframe {} feature {} names point {}, which does not list it", where, k.id(), i, p));
   return Map::restore(std::move(keyframes), std::move(points), sequence);
 }
 
@@ -259,8 +302,7 @@ std::expected<void, std::string> write_map(const Map& map, const std::string& pa
     }
   }
   const uint64_t payload = w.bytes.size() - kHeader;
-  const uint32_t crc = static_cast<uint32_t>(
-      crc32(0L, w.bytes.data() + kHeader, static_cast<uInt>(std::min<uint64_t>(payload, UINT32_MAX))));
+  const uint32_t crc = static_cast<uint32_t>(crc32_z(0L, w.bytes.data() + kHeader, payload));
   std::memcpy(w.bytes.data(), kMagic, 8);
   std::memcpy(w.bytes.data() + 8, &kMapFormatVersion, 4);
   std::memcpy(w.bytes.data() + 12, &payload, 8);
@@ -281,13 +323,23 @@ std::expected<void, std::string> write_map(const Map& map, const std::string& pa
     }
     done += static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+  const bool synced = ::fsync(fd) == 0;
+  const int sync_errno = errno;
+  if (::close(fd) != 0 || !synced) {
     ::unlink(tmp.c_str());
-    return std::unexpected(fmt::format("{}: fsync failed: {}", tmp, std::strerror(errno)));
+    return std::unexpected(fmt::format("{}: fsync or close failed: {}", tmp, std::strerror(synced ? errno : sync_errno)));
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     ::unlink(tmp.c_str());
     return std::unexpected(fmt::format("{}: rename failed: {}", path, std::strerror(errno)));
+  }
+  // The rename itself is durable only once the folder is.
+  const std::string dir = std::filesystem::path(path).parent_path().empty() ? std::string(".")
+                                                                             : std::filesystem::path(path).parent_path().string();
+  if (const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dfd >= 0) {
+    const bool ok = ::fsync(dfd) == 0;
+    ::close(dfd);
+    if (!ok) return std::unexpected(fmt::format("{}: fsync of the folder failed: {}", dir, std::strerror(errno)));
   }
   return {};
 }
@@ -295,9 +347,10 @@ std::expected<void, std::string> write_map(const Map& map, const std::string& pa
 std::expected<Map, std::string> read_map(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::unexpected(fmt::format("{}: cannot open", path));
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::string where = path + ": ";
-  if (bytes.size() < kHeader || std::memcmp(bytes.data(), kMagic, 8) != 0)
+  // The header first: a file that is not a map (or not this version) is not read whole.
+  std::vector<uint8_t> bytes(kHeader);
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), kHeader) || std::memcmp(bytes.data(), kMagic, 8) != 0)
     return std::unexpected(where + "not a PD map file (bad magic)");
   uint32_t version = 0, crc = 0;
   uint64_t payload = 0;
@@ -306,10 +359,15 @@ std::expected<Map, std::string> read_map(const std::string& path) {
   std::memcpy(&crc, bytes.data() + 20, 4);
   if (version != kMapFormatVersion)
     return std::unexpected(fmt::format("{}format version {}; this build reads version {}", where, version, kMapFormatVersion));
-  if (payload != bytes.size() - kHeader)
+  std::error_code ec;
+  const uint64_t size = std::filesystem::file_size(path, ec);
+  if (ec || size - kHeader != payload)
     return std::unexpected(fmt::format("{}truncated: the header promises {} bytes of map, the file has {}", where, payload,
-                                       bytes.size() - kHeader));
-  const uint32_t actual = static_cast<uint32_t>(crc32(0L, bytes.data() + kHeader, static_cast<uInt>(payload)));
+                                       ec ? 0 : size - kHeader));
+  bytes.resize(kHeader + payload);
+  if (!in.read(reinterpret_cast<char*>(bytes.data() + kHeader), static_cast<std::streamsize>(payload)))
+    return std::unexpected(fmt::format("{}read failed", where));
+  const uint32_t actual = static_cast<uint32_t>(crc32_z(0L, bytes.data() + kHeader, payload));
   if (actual != crc) return std::unexpected(fmt::format("{}corrupt: CRC-32 {:08x}, the header says {:08x}", where, actual, crc));
   return parse(bytes, where);
 }

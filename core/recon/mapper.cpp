@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <set>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -104,8 +103,7 @@ int Mapper::fuse(Map& map, const std::vector<PointId>& created, const std::vecto
       std::erase_if(candidates, [&](int j) { return k->point_of[static_cast<size_t>(j)] != 0; });
       const int j = best_match(p.descriptor, f, candidates, config_.max_match_bits, 1.0);
       if (j < 0) continue;
-      map.add_observation(id, {kid, j});
-      ++fused;
+      fused += map.add_observation(id, {kid, j});
     }
   }
   return fused;
@@ -156,11 +154,9 @@ void Mapper::adjust_and_cull(Map& map, const std::vector<KeyframeId>& local, con
   for (const auto& q : p.points)
     if ((map.points().at(q.id).X - q.X).norm() > 1e-4) map.move_point(q.id, q.X);
   // Observations the adjustment could not explain go; a point left with fewer than two goes.
-  std::set<PointId> touched;
   for (size_t i = 0; i < obs_ids.size(); ++i)
     if (stats.ba.error_px[i] > config_.cull_error_px) {
       map.remove_observation(obs_ids[i].first, obs_ids[i].second);
-      touched.insert(obs_ids[i].first);
       ++stats.culled_observations;
     }
   for (const auto& q : p.points) {
@@ -178,7 +174,7 @@ MappingStats Mapper::add_keyframe(Map& map, Keyframe kf) {
   const auto t0 = std::chrono::steady_clock::now();
   MappingStats stats;
   const KeyframeId id = kf.id();
-  map.add_keyframe(std::move(kf));
+  if (!map.add_keyframe(std::move(kf))) return stats;   // its id is taken: nothing to map
   const Keyframe& k = *map.keyframe(id);
   const auto neighbours = nearest_keyframes(map, k, std::max(config_.local_keyframes - 1, config_.triangulation_neighbours));
   std::vector<PointId> created;

@@ -47,7 +47,9 @@ PoseEstimate refine_pose(const std::vector<Correspondence>& c, const geo::Pose& 
     if (vision.size() < 4) return std::optional<Eigen::Matrix<double, 6, 6>>{};
     ceres::Covariance::Options co;
     co.algorithm_type = ceres::DENSE_SVD;
-    co.null_space_rank = -1;
+    // Rank-deficient (vision cannot tell some direction): no covariance, rather than a
+    // pseudo-inverse that would call that direction certain.
+    co.null_space_rank = 0;
     co.min_reciprocal_condition_number = 1e-12;
     ceres::Covariance cov(co);
     std::vector<std::pair<const double*, const double*>> blocks{{p.delta.data(), p.delta.data()},

@@ -4,7 +4,6 @@
 #include <unordered_map>
 
 namespace pd::recon {
-double tracking_prior_scale() { static double s = getenv("PD_TPS") ? atof(getenv("PD_TPS")) : 1.0; return s; }
 
 const char* state_name(TrackingState s) {
   switch (s) {
@@ -114,7 +113,7 @@ TrackResult Tracker::track(const cv::Mat& grey, const geo::Pose& prior, const Ma
   // The arm's pose corrected by what vision said last.
   const geo::Pose predicted = correction_ * prior;
   r.T_world_camera = predicted;
-  const PosePrior kinematic{predicted, config_.prior_sigma_m * tracking_prior_scale(), config_.prior_sigma_rad * tracking_prior_scale()};
+  const PosePrior kinematic{predicted, config_.prior_sigma_m, config_.prior_sigma_rad};
   std::vector<geo::Pose> keyframe_poses;
   for (const auto& k : map.keyframes) keyframe_poses.push_back(k.T_world_camera);
 
@@ -155,7 +154,11 @@ TrackResult Tracker::track(const cv::Mat& grey, const geo::Pose& prior, const Ma
       }
     }
   }
-  if (e && !e->covariance) *e = refine_pose(c, e->T_world_camera, kinematic, config_.solver);   // the fine pass failed
+  if (e && !e->covariance) {
+    // The fine pass failed: the consensus pose, refined once more for its covariance.
+    *e = refine_pose(c, e->T_world_camera, kinematic, config_.solver);
+    if (e->inliers < config_.min_inliers) e.reset();
+  }
   if (!e) {
     state_ = TrackingState::Lost;
     r.state = state_;

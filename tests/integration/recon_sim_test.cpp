@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <set>
 
 #include <opencv2/imgproc.hpp>
@@ -112,8 +113,47 @@ TEST_F(ReconOnTheBench, BeatsTheKinematicsAndMapsTheBenchWithoutLosingTrack) {
     }
     if (e.kind == recon::MapEventKind::PointRemoved) alive.erase(e.id);
   }
-  EXPECT_EQ(alive.size(), snap->points.size());
+  std::set<recon::PointId> in_snapshot;
+  for (const auto& p : snap->points) in_snapshot.insert(p.id);
+  EXPECT_EQ(alive, in_snapshot);
   EXPECT_EQ(events->back().sequence, snap->version);
+}
+
+// As on the rig: mapping on its own thread while tracking runs. Then the map is saved, loaded
+// into a fresh reconstruction, and tracking goes on against it without bootstrapping again.
+TEST_F(ReconOnTheBench, WithAMappingThreadAndAMapSavedAndLoaded) {
+  recon::ReconConfig c = config();
+  c.mapping_thread = true;
+  const std::string path = (std::filesystem::temp_directory_path() / "pd_recon_sim.map").string();
+  size_t keyframes = 0;
+  {
+    recon::Reconstruction recon(c);
+    const Trajectory r = run(recon, 10.0);
+    const auto counters = recon.counters();
+    EXPECT_EQ(counters.lost, 0u);
+    EXPECT_EQ(counters.mapping_errors, 0u) << counters.last_mapping_error;
+    EXPECT_GE(counters.global_adjustments, 1u);
+    EXPECT_LT(trajectory_error_m(r.estimated, r.truth), trajectory_error_m(r.kinematic, r.truth));
+    const auto snap = recon.snapshot();
+    keyframes = snap->keyframes.size();
+    EXPECT_GT(keyframes, 5u);
+    // No twins: a keyframe still being mapped counts as taken for the novelty test.
+    for (size_t i = 0; i < snap->keyframes.size(); ++i)
+      for (size_t j = i + 1; j < snap->keyframes.size(); ++j) {
+        const auto& a = snap->keyframes[i].T_world_camera;
+        const auto& b = snap->keyframes[j].T_world_camera;
+        EXPECT_FALSE((a.translation() - b.translation()).norm() < 0.005 && geo::rotation_angle(a.linear(), b.linear()) < 0.01)
+            << "keyframes " << snap->keyframes[i].id() << " and " << snap->keyframes[j].id();
+      }
+    ASSERT_TRUE(recon.save(path));
+  }
+  recon::Reconstruction again(c);
+  ASSERT_TRUE(again.load(path));
+  EXPECT_EQ(again.snapshot()->keyframes.size(), keyframes);
+  const Trajectory r = run(again, 3.0);   // the start of the motion again, over the loaded map
+  EXPECT_EQ(again.counters().bootstrapping, 0u);
+  for (size_t k = 0; k < r.results.size(); ++k) EXPECT_TRUE(r.results[k].tracked) << "frame " << k;
+  std::filesystem::remove(path);
 }
 
 // The lens covered for 10 frames in the middle of a move: tracking is lost (the kinematics

@@ -6,6 +6,8 @@
 #include <numbers>
 #include <random>
 
+#include <zlib.h>
+
 #include <opencv2/imgproc.hpp>
 
 #include "core/recon/bundle_adjustment.h"
@@ -239,6 +241,7 @@ TEST(Map, EventsNumberEveryChangeAndSnapshotsStayAsTheyWere) {
   Map m;
   auto img = std::make_shared<KeyframeImage>();
   img->id = 1;
+  img->features.pixels.resize(3);
   img->features.descriptors.resize(3);
   img->features.normalized.resize(3);
   Keyframe kf;
@@ -331,6 +334,44 @@ TEST(MapFile, RoundTripsAndRefusesDamageNamingIt) {
   write("not a map");
   EXPECT_FALSE(read_map(path));
   EXPECT_FALSE(read_map(path + ".missing"));
+  std::filesystem::remove(path);
+}
+
+// Damage inside a payload whose CRC is made to match: the parser's own checks must catch it.
+TEST(MapFile, AConsistentCrcDoesNotMakeAnInconsistentMap) {
+  const std::string path = (std::filesystem::temp_directory_path() / "pd_recon_test3.map").string();
+  ASSERT_TRUE(write_map(small_map(), path));
+  std::ifstream in(path, std::ios::binary);
+  const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  // Header 24, sequence 8, count 4, then keyframe 1: id 4, time 8, size 8, intrinsics 72,
+  // two poses 192, depth 8, feature count 4: its first feature starts at byte 332.
+  constexpr size_t kFeature0 = 332, kFeatureBytes = 72, kPointOf = 68;
+  auto damaged = [&](size_t at, const void* value, size_t n) {
+    std::string b = good;
+    std::memcpy(b.data() + at, value, n);
+    const uint32_t crc = static_cast<uint32_t>(crc32_z(0L, reinterpret_cast<const Bytef*>(b.data() + 24), b.size() - 24));
+    std::memcpy(b.data() + 20, &crc, 4);
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << b;
+    out.close();
+    return read_map(path);
+  };
+  const uint32_t none = 0, one = 1;
+  auto a = damaged(kFeature0 + kPointOf, &none, 4);   // feature 0 forgets the point that lists it
+  ASSERT_FALSE(a);
+  EXPECT_NE(a.error().find("which is not it"), std::string::npos) << a.error();
+  auto b = damaged(kFeature0 + kFeatureBytes + kPointOf, &one, 4);   // feature 1 claims a point that does not list it
+  ASSERT_FALSE(b);
+  EXPECT_NE(b.error().find("does not list it"), std::string::npos) << b.error();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto c = damaged(kFeature0, &nan, 8);
+  ASSERT_FALSE(c);
+  EXPECT_NE(c.error().find("outside the image"), std::string::npos) << c.error();
+  const int32_t huge = 1 << 20;
+  auto d = damaged(24 + 8 + 4 + 4 + 8, &huge, 4);   // the width: the image would be 1M pixels wide
+  ASSERT_FALSE(d);
+  EXPECT_NE(d.error().find("not plausible"), std::string::npos) << d.error();
+  EXPECT_TRUE(damaged(0, good.data(), 0)) << "the helper itself keeps a good file good";
   std::filesystem::remove(path);
 }
 

@@ -15,6 +15,7 @@ add_library(pd_sim STATIC
   sim/metrics_writer.cpp
   sim/recon_evaluation.cpp
   sim/kinematic_noise.cpp
+  sim/statistics.cpp
   sim/rig_config.cpp)
 target_link_libraries(pd_sim PUBLIC pd_site pd_mocks pd_render pd_recon pd_carve_follower pd_cli nlohmann_json::nlohmann_json)
 target_include_directories(pd_sim PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,32 +1,13 @@
 #include "console/sim/metrics_writer.h"
 
-#include <algorithm>
 #include <cstdio>
 #include <fstream>
-#include <limits>
-#include <numeric>
 
 #include <fmt/format.h>
 
+#include "console/sim/statistics.h"
+
 namespace pd::sim {
-namespace {
-
-// Figures over no frames are undefined: NaN, which the JSON holds as null.
-double mean(const std::vector<double>& v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v.begin(), v.end());
-  const double idx = p * static_cast<double>(v.size() - 1);
-  const size_t lo = static_cast<size_t>(idx);
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
-}  // namespace
 
 nlohmann::json metrics_json(const SimOptions& o, const SimResult& r) {
   nlohmann::json j;

@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "console/sim/kinematic_noise.h"
+#include "console/sim/statistics.h"
 #include "core/geometry/pose.h"
 #include "core/recon/map.h"
 #include "mocks/scene/synthetic_scene.h"
@@ -14,8 +15,5 @@ double trajectory_error_m(const std::vector<geo::Vec3>& estimated, const std::ve
 
 // Distances of the map's points from the scene's surface, m.
 std::vector<double> point_errors_m(const recon::MapSnapshot& map, const mocks::SyntheticScene& scene);
-
-double median(std::vector<double> v);
-double percentile(std::vector<double> v, double p);
 
 }  // namespace pd::sim

@@ -32,39 +32,28 @@ int Mapper::triangulate_with(Map& map, KeyframeId a_id, KeyframeId b_id, std::ve
   const Features& fa = a->image->features;
   const Features& fb = b->image->features;
   const double f = a->image->camera.fx;
-  // Epipolar lines of a's free features in b's normalized plane: l = [t]x R x_a.
-  const geo::Pose T_ba = b->T_world_camera.inverse() * a->T_world_camera;
-  const geo::Vec3& t = T_ba.translation();
-  geo::Mat3 tx;
-  tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
-  const geo::Mat3 E = tx * T_ba.linear();
+  const geo::Mat3 E = essential_matrix(a->T_world_camera, b->T_world_camera);
   std::vector<int> free_b;
   for (size_t j = 0; j < fb.size(); ++j)
     if (!b->point_of[j]) free_b.push_back(static_cast<int>(j));
   const double max_line = config_.max_epipolar_px / f;
   int made = 0;
   std::unordered_set<int> used_b;
+  std::vector<int> on_line;
   for (size_t i = 0; i < fa.size(); ++i) {
     if (a->point_of[i] || static_cast<int>(map.points().size()) >= config_.point_limit) continue;
     geo::Vec3 l = E * fa.normalized[i].homogeneous();
     const double n = l.head<2>().norm();
     if (n < 1e-15) continue;
     l /= n;
-    int best = -1, best_bits = 257, second_bits = 257;
+    // b's free features on the epipolar line, then the best descriptor among them.
+    on_line.clear();
     for (int j : free_b) {
       const auto& xb = fb.normalized[static_cast<size_t>(j)];
-      if (std::abs(l.x() * xb.x() + l.y() * xb.y() + l.z()) > max_line) continue;
-      const int bits = hamming(fa.descriptors[i], fb.descriptors[static_cast<size_t>(j)]);
-      if (bits < best_bits) {
-        second_bits = best_bits;
-        best_bits = bits;
-        best = j;
-      } else if (bits < second_bits) {
-        second_bits = bits;
-      }
+      if (std::abs(l.x() * xb.x() + l.y() * xb.y() + l.z()) <= max_line) on_line.push_back(j);
     }
-    if (best < 0 || best_bits > config_.max_match_bits || used_b.contains(best)) continue;
-    if (second_bits <= 256 && best_bits > config_.match_ratio * second_bits) continue;
+    const int best = best_match(fa.descriptors[i], fb, on_line, config_.max_match_bits, config_.match_ratio);
+    if (best < 0 || used_b.contains(best)) continue;
     const auto tri = triangulate(a->T_world_camera, fa.normalized[i], b->T_world_camera,
                                  fb.normalized[static_cast<size_t>(best)]);
     if (!tri || tri->parallax_rad < config_.min_parallax_rad) continue;

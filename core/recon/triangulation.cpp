@@ -33,13 +33,17 @@ std::optional<Triangulated> triangulate(const geo::Pose& T_world_a, const Eigen:
   return t;
 }
 
-double epipolar_distance(const geo::Pose& T_world_a, const Eigen::Vector2d& xa, const geo::Pose& T_world_b,
-                         const Eigen::Vector2d& xb) {
+geo::Mat3 essential_matrix(const geo::Pose& T_world_a, const geo::Pose& T_world_b) {
   const geo::Pose T_ba = T_world_b.inverse() * T_world_a;
   const geo::Vec3& t = T_ba.translation();
   geo::Mat3 tx;
   tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
-  const geo::Vec3 line = tx * T_ba.linear() * xa.homogeneous();   // the essential matrix's line in b
+  return tx * T_ba.linear();
+}
+
+double epipolar_distance(const geo::Pose& T_world_a, const Eigen::Vector2d& xa, const geo::Pose& T_world_b,
+                         const Eigen::Vector2d& xb) {
+  const geo::Vec3 line = essential_matrix(T_world_a, T_world_b) * xa.homogeneous();
   const double n = line.head<2>().norm();
   if (n < 1e-15) return 0.0;
   return std::abs(line.dot(xb.homogeneous())) / n;

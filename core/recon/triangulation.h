@@ -20,6 +20,10 @@ struct Triangulated {
 std::optional<Triangulated> triangulate(const geo::Pose& T_world_a, const Eigen::Vector2d& xa,
                                         const geo::Pose& T_world_b, const Eigen::Vector2d& xb);
 
+// E with x_b^T E x_a = 0 for rays x_a, x_b (normalized) of one point seen from a and b:
+// E x_a is x_a's epipolar line on b's normalized plane.
+geo::Mat3 essential_matrix(const geo::Pose& T_world_a, const geo::Pose& T_world_b);
+
 // Distance of xb from the epipolar line of xa, on b's normalized plane.
 double epipolar_distance(const geo::Pose& T_world_a, const Eigen::Vector2d& xa, const geo::Pose& T_world_b,
                          const Eigen::Vector2d& xb);

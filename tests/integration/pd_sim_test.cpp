@@ -3,15 +3,13 @@
 
 #include <filesystem>
 #include <fstream>
-#include <numeric>
 
 #include "console/sim/metrics_writer.h"
 #include "console/sim/rig_sim.h"
+#include "console/sim/statistics.h"
 
 namespace pd::sim {
 namespace {
-
-double mean(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0) / double(v.size()); }
 
 std::string temp_dir(const std::string& name) {
   const auto p = std::filesystem::temp_directory_path() / ("pd_sim_test_" + name + "_" + std::to_string(::getpid()));

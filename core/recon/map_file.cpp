@@ -11,7 +11,6 @@
 #include <set>
 #include <tuple>
 #include <fstream>
-#include <iterator>
 #include <unordered_set>
 
 #include <fmt/format.h>

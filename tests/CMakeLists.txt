@@ -129,5 +129,9 @@ set_tests_properties(fuzz_frames_candump_wam_driver_and_hid PROPERTIES TIMEOUT 9
 
 set(PD_TEST_LIBS pd_recon)
 pd_test(recon_test unit/recon_test.cpp)
-set(PD_TEST_LIBS pd_sim)
+# The mock camera along the standard motion, for the reconstruction's test and bench.
+add_library(pd_test_motion_camera STATIC support/standard_motion_camera.cpp)
+target_link_libraries(pd_test_motion_camera PUBLIC pd_sim)
+
+set(PD_TEST_LIBS pd_test_motion_camera)
 pd_test(recon_sim_test integration/recon_sim_test.cpp)

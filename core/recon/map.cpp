@@ -18,13 +18,6 @@ const char* event_name(MapEventKind k) {
   return "?";
 }
 
-std::vector<PointId> Keyframe::points() const {
-  std::vector<PointId> out;
-  for (PointId p : point_of)
-    if (p) out.push_back(p);
-  return out;
-}
-
 const SnapshotPoint* MapSnapshot::point(PointId id) const {
   auto it = point_index.find(id);
   return it == point_index.end() ? nullptr : &points[it->second];
@@ -44,7 +37,6 @@ PointId Map::add_point(const geo::Vec3& X, const Descriptor& d, std::vector<Obse
   p.id = next_point_++;
   p.X = X;
   p.descriptor = d;
-  p.first_keyframe = obs.empty() ? 0 : obs.front().keyframe;
   MapEvent& e = emit(MapEventKind::PointAdded, p.id);
   e.position = X;
   for (const auto& o : obs) {

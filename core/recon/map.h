@@ -40,7 +40,6 @@ struct Keyframe {
   std::vector<PointId> point_of;     // per feature; 0 where the feature is no map point
   double median_depth = 0;           // of the points it sees, m
   KeyframeId id() const { return image->id; }
-  std::vector<PointId> points() const;
 };
 
 struct Observation {
@@ -53,7 +52,6 @@ struct MapPoint {
   geo::Vec3 X = geo::Vec3::Zero();
   Descriptor descriptor{};            // from its newest observation
   std::vector<Observation> observations;
-  KeyframeId first_keyframe = 0;
 };
 
 enum class MapEventKind : uint8_t {

@@ -202,7 +202,7 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
   }
   std::unordered_map<KeyframeId, const Keyframe*> by_id;
   for (const auto& k : keyframes) by_id[k.id()] = &k;
-  PD_TRY(np, r.get_count("points", 4 + 24 + 32 + 4 + 4));
+  PD_TRY(np, r.get_count("points", 4 + 24 + 32 + 4));
   std::vector<MapPoint> points;
   std::unordered_set<PointId> pids;
   std::set<std::tuple<KeyframeId, int32_t, PointId>> claimed;   // what the points say they are
@@ -218,10 +218,6 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
     }
     PD_TRY(d, r.get<Descriptor>("a point descriptor"));
     p.descriptor = d;
-    PD_TRY(first, r.get<uint32_t>("a first keyframe"));
-    if (first != 0 && !by_id.contains(first))
-      return std::unexpected(fmt::format("{}point {}: first keyframe {} is not in the file", where, id, first));
-    p.first_keyframe = first;
     PD_TRY(no, r.get_count("observations", 8));
     for (uint32_t j = 0; j < no; ++j) {
       PD_TRY(kid, r.get<uint32_t>("an observation's keyframe"));
@@ -293,7 +289,6 @@ std::expected<void, std::string> write_map(const Map& map, const std::string& pa
     w.put(p.X.y());
     w.put(p.X.z());
     w.put(p.descriptor);
-    w.put(p.first_keyframe);
     w.put(static_cast<uint32_t>(p.observations.size()));
     for (const auto& o : p.observations) {
       w.put(o.keyframe);

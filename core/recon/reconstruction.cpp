@@ -66,7 +66,6 @@ void Reconstruction::map_keyframe(Pending p) {
     std::lock_guard c(counters_mutex_);
     counters_.keyframes = map_.keyframes().size();
     counters_.points = map_.points().size();
-    counters_.last_mapping_ms = s.ms;
   }
   std::lock_guard pl(publish_mutex_);
   stats_.push_back(std::move(s));

@@ -34,7 +34,6 @@ struct ReconCounters {
   uint64_t global_adjustments = 0;
   uint64_t mapping_errors = 0;           // a mapping step that threw; the map is as it was left
   std::string last_mapping_error;
-  double last_mapping_ms = 0;
 };
 
 class Reconstruction {

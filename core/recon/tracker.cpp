@@ -37,9 +37,9 @@ Tracker::Tracker(TrackerConfig config) : config_(std::move(config)), extractor_(
   config_.solver.focal_px = config_.camera.fx;
 }
 
-std::vector<Correspondence> Tracker::match(const Features& f, const MapSnapshot& map, const geo::Pose& T_world_camera,
-                                           double radius, std::vector<std::pair<int, PointId>>& pairs) const {
-  const FeatureGrid grid(f, config_.camera.width, config_.camera.height);
+std::vector<Correspondence> Tracker::match(const Features& f, const FeatureGrid& grid, const MapSnapshot& map,
+                                           const geo::Pose& T_world_camera, double radius,
+                                           std::vector<std::pair<int, PointId>>& pairs) const {
   const geo::Pose T_cw = T_world_camera.inverse();
   // One point per feature: the closest descriptor wins.
   std::unordered_map<int, std::pair<int, size_t>> best;   // feature -> (bits, point index)
@@ -132,7 +132,8 @@ TrackResult Tracker::track(const cv::Mat& grey, const geo::Pose& prior, const Ma
 
   const bool was_lost = state_ == TrackingState::Lost;
   std::vector<std::pair<int, PointId>> pairs;
-  auto c = match(f, map, predicted, was_lost ? config_.relocalise_radius_px : config_.search_radius_px, pairs);
+  const FeatureGrid grid(f, config_.camera.width, config_.camera.height);
+  auto c = match(f, grid, map, predicted, was_lost ? config_.relocalise_radius_px : config_.search_radius_px, pairs);
   r.matches = static_cast<int>(c.size());
   // The consensus pose only seeds the fine pass; its covariance would be thrown away.
   std::optional<PoseEstimate> e = ransac_pose(c, kinematic, config_.solver, config_.min_inliers, false);
@@ -143,7 +144,7 @@ TrackResult Tracker::track(const cv::Mat& grey, const geo::Pose& prior, const Ma
   if (e) {
     // Coarse to fine: match again in a small window around the estimate, and refine.
     std::vector<std::pair<int, PointId>> fine_pairs;
-    auto fine = match(f, map, e->T_world_camera, config_.fine_radius_px, fine_pairs);
+    auto fine = match(f, grid, map, e->T_world_camera, config_.fine_radius_px, fine_pairs);
     if (static_cast<int>(fine.size()) >= config_.min_inliers) {
       PoseEstimate e2 = refine_pose(fine, e->T_world_camera, kinematic, config_.solver);
       if (e2.inliers >= config_.min_inliers) {

@@ -66,8 +66,9 @@ class Tracker {
   const TrackerConfig& config() const { return config_; }
 
  private:
-  std::vector<Correspondence> match(const Features& f, const MapSnapshot& map, const geo::Pose& T_world_camera,
-                                    double radius, std::vector<std::pair<int, PointId>>& pairs) const;
+  std::vector<Correspondence> match(const Features& f, const FeatureGrid& grid, const MapSnapshot& map,
+                                    const geo::Pose& T_world_camera, double radius,
+                                    std::vector<std::pair<int, PointId>>& pairs) const;
   std::optional<PoseEstimate> relocalise_by_keyframe(const Features& f, const MapSnapshot& map, const geo::Pose& near,
                                                      const PosePrior& prior, std::vector<Correspondence>& c,
                                                      std::vector<std::pair<int, PointId>>& pairs) const;

@@ -20,4 +20,4 @@ add_executable(camera_decode_bench camera_decode_bench.cpp)
 target_link_libraries(camera_decode_bench PRIVATE pd_drivers pd_opencv benchmark::benchmark)
 
 add_executable(recon_bench recon_bench.cpp)
-target_link_libraries(recon_bench PRIVATE pd_sim benchmark::benchmark)
+target_link_libraries(recon_bench PRIVATE pd_test_motion_camera benchmark::benchmark)

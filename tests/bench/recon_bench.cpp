@@ -10,14 +10,9 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "console/sim/recon_evaluation.h"
-#include "console/sim/rig_config.h"
-#include "console/sim/standard_motion.h"
 #include "core/recon/mapper.h"
 #include "core/recon/tracker.h"
-#include "core/render/egl_context.h"
-#include "mocks/camera/sim_camera_source.h"
-#include "mocks/scene/scene_renderer.h"
+#include "tests/support/standard_motion_camera.h"
 
 namespace {
 
@@ -44,29 +39,19 @@ struct Workload {
 Workload& workload() {
   static Workload* w = [] {
     auto* out = new Workload;
-    auto gl = render::EglContext::create_headless();
-    if (!gl) {
-      std::fprintf(stderr, "recon_bench: %s\n", gl.error().c_str());
+    auto bench = test::StandardMotionCamera::create();
+    if (!bench) {
+      std::fprintf(stderr, "recon_bench: %s\n", bench.error().c_str());
       std::exit(1);
     }
-    const auto scene = mocks::SyntheticScene::workbench();
-    const auto camera = geo::CameraIntrinsics::elbow_camera(640, 480);
-    auto renderer = mocks::SceneRenderer::create(scene, camera);
-    if (!renderer) {
-      std::fprintf(stderr, "recon_bench: %s\n", renderer.error().c_str());
-      std::exit(1);
-    }
-    (*renderer)->set_blur(sim::RigConfig{}.camera_blur_sigma_px);
-    const auto motion = sim::StandardMotion::make(scene, sim::RigConfig{}.home());
-    sim::NoisyKinematics kinematics(sim::KinematicNoise{}, 1);
+    const auto& camera = (*bench)->camera();
     auto frame_at = [&](int k) {
       Frame f;
-      const geo::Pose truth = motion.at(k / 30.0);
-      (void)(*renderer)->render(truth, f.rgb);
-      mocks::add_sensor_noise(f.rgb, sim::RigConfig{}.camera_noise_sigma, 1, static_cast<uint32_t>(k));
+      const auto shot = (*bench)->shot(k);
+      (void)(*bench)->render(k, shot.truth, f.rgb);
       cv::cvtColor(f.rgb, f.grey, cv::COLOR_RGB2GRAY);
-      f.prior = kinematics.report(truth);
-      f.time = TimePoint(std::chrono::milliseconds(k * 1000 / 30));
+      f.prior = shot.prior;
+      f.time = shot.time;
       return f;
     };
     out->tracker_config.camera = camera;

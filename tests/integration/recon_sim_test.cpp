@@ -10,12 +10,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "console/sim/recon_evaluation.h"
-#include "console/sim/rig_config.h"
-#include "console/sim/standard_motion.h"
 #include "core/recon/reconstruction.h"
-#include "core/render/egl_context.h"
-#include "mocks/camera/sim_camera_source.h"
-#include "mocks/scene/scene_renderer.h"
+#include "tests/support/standard_motion_camera.h"
 
 namespace pd::sim {
 namespace {
@@ -29,41 +25,31 @@ struct Trajectory {
 class ReconOnTheBench : public ::testing::Test {
  protected:
   void SetUp() override {
-    auto gl = render::EglContext::create_headless();
-    ASSERT_TRUE(gl) << gl.error();
-    gl_ = std::move(*gl);
-    camera_ = geo::CameraIntrinsics::elbow_camera(640, 480);
-    auto r = mocks::SceneRenderer::create(scene_, camera_);
-    ASSERT_TRUE(r) << r.error();
-    renderer_ = std::move(*r);
-    renderer_->set_blur(RigConfig{}.camera_blur_sigma_px);
+    auto c = test::StandardMotionCamera::create();
+    ASSERT_TRUE(c) << c.error();
+    bench_ = std::move(*c);
   }
 
   // Frames at 30 Hz over [0, seconds) of the standard motion; frames in [dark_from, dark_to)
   // are black (the lens covered); from dark_from on, the kinematics are off by `slip`.
   Trajectory run(recon::Reconstruction& recon, double seconds, int dark_from = -1, int dark_to = -1,
                  const geo::Vec3& slip = geo::Vec3::Zero()) {
-    const StandardMotion motion = StandardMotion::make(scene_, RigConfig{}.home());
-    NoisyKinematics kinematics(KinematicNoise{}, 1);
     Trajectory out;
     cv::Mat rgb;
+    const auto& camera = bench_->camera();
     for (int k = 0; k < static_cast<int>(seconds * 30); ++k) {
-      const double t = k / 30.0;
-      const geo::Pose truth = motion.at(t);
-      if (k >= dark_from && k < dark_to) {
-        rgb = cv::Mat(camera_.height, camera_.width, CV_8UC3, cv::Scalar::all(0));
-      } else {
-        EXPECT_TRUE(renderer_->render(truth, rgb));
-        mocks::add_sensor_noise(rgb, RigConfig{}.camera_noise_sigma, 1, static_cast<uint32_t>(k));
-      }
-      geo::Pose prior = kinematics.report(truth);
-      if (dark_from >= 0 && k >= dark_from) prior.translation() += slip;
+      auto shot = bench_->shot(k);
+      if (k >= dark_from && k < dark_to)
+        rgb = cv::Mat(camera.height, camera.width, CV_8UC3, cv::Scalar::all(0));
+      else
+        EXPECT_TRUE(bench_->render(k, shot.truth, rgb));
+      if (dark_from >= 0 && k >= dark_from) shot.prior.translation() += slip;
       const auto t0 = std::chrono::steady_clock::now();
-      auto r = recon.process(rgb, TimePoint(std::chrono::microseconds(static_cast<int64_t>(t * 1e6))), prior);
+      auto r = recon.process(rgb, shot.time, shot.prior);
       out.ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      out.truth.push_back(truth.translation());
+      out.truth.push_back(shot.truth.translation());
       out.estimated.push_back(r.T_world_camera.translation());
-      out.kinematic.push_back(prior.translation());
+      out.kinematic.push_back(shot.prior.translation());
       out.results.push_back(std::move(r));
     }
     recon.wait_idle();
@@ -72,15 +58,13 @@ class ReconOnTheBench : public ::testing::Test {
 
   recon::ReconConfig config() const {
     recon::ReconConfig c;
-    c.tracker.camera = camera_;
+    c.tracker.camera = bench_->camera();
     c.mapping_thread = false;   // deterministic: the mapping runs inside process()
     return c;
   }
 
-  mocks::SyntheticScene scene_ = mocks::SyntheticScene::workbench();
-  geo::CameraIntrinsics camera_;
-  std::unique_ptr<render::EglContext> gl_;
-  std::unique_ptr<mocks::SceneRenderer> renderer_;
+  const mocks::SyntheticScene& scene() const { return bench_->scene(); }
+  std::unique_ptr<test::StandardMotionCamera> bench_;
 };
 
 TEST_F(ReconOnTheBench, BeatsTheKinematicsAndMapsTheBenchWithoutLosingTrack) {
@@ -89,7 +73,7 @@ TEST_F(ReconOnTheBench, BeatsTheKinematicsAndMapsTheBenchWithoutLosingTrack) {
   const double ate = trajectory_error_m(r.estimated, r.truth);
   const double ate_kin = trajectory_error_m(r.kinematic, r.truth);
   const auto snap = recon.snapshot();
-  const double point_err = median(point_errors_m(*snap, scene_));
+  const double point_err = median(point_errors_m(*snap, scene()));
   const auto c = recon.counters();
   std::printf("ate %.2f mm (kinematics %.2f mm), point error median %.2f mm, %zu points, %zu keyframes, "
               "lost %llu, bootstrapping %llu, frame %.1f ms p50 %.1f ms p99\n",

@@ -3,14 +3,21 @@
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Delaunay_triangulation_cell_base_3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Exact_rational.h>
+#include <CGAL/intersections.h>
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
+#include <CGAL/property_map.h>
+#include <CGAL/spatial_sort.h>
+#include <CGAL/Spatial_sort_traits_adapter_3.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <numeric>
 #include <unordered_map>
+#include <unordered_set>
 
 #include <fmt/format.h>
 
@@ -20,7 +27,7 @@ namespace {
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 struct CellInfo {
   std::vector<uint32_t> rays;   // the rays that cross this cell
-  bool fresh = true;            // created since the last event (set by CGAL's default)
+  uint8_t listed = 0;           // bit i: facet i is in the surface map (spares a lookup per facet)
 };
 using Vb = CGAL::Triangulation_vertex_base_with_info_3<uint32_t, K>;
 using Cb = CGAL::Triangulation_cell_base_with_info_3<CellInfo, K, CGAL::Delaunay_triangulation_cell_base_3<K>>;
@@ -85,7 +92,6 @@ struct Carver::Impl {
       const Point p(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
       dt.insert(p)->info() = kFirstBoxId + i;
     }
-    for (Cell c : dt.all_cell_handles()) c->info().fresh = false;
   }
 
   bool inside(const Eigen::Vector3d& p) const {
@@ -93,30 +99,57 @@ struct Carver::Impl {
   }
   bool carved(Cell c) const { return !dt.is_infinite(c) && !c->info().rays.empty(); }
 
-  // Walks a ray's segment, recording it in the cells it crosses; `changed` collects the
-  // cells that became carved. Ray lists stay sorted. A new ray goes into every cell (it is
-  // the newest id: appended). A re-walk after the triangulation changed only fills the
-  // cells created since (fresh): the others it crossed before and still holds. A ray that
-  // was taken out (its point moved) goes back everywhere.
-  enum class Walk { First, Rewalk, Again };
-  void walk(uint32_t r, std::vector<Cell>& changed, Walk mode, double t0 = 0.0, double t1 = 1.0) {
-    const RayRecord& ray = rays[r];
+  // The cells whose interior a ray crosses. CGAL's traverser finds them quickly, but
+  // where the segment runs exactly through a point or along an edge it skips some (and
+  // yields some it only touches); a walk that then yields a cell the segment does not cross,
+  // or needed exact arithmetic, is redone by a search over every cell the closed segment
+  // meets, which is facet-connected and so misses none.
+  std::vector<Cell> crossed_cells(const RayRecord& ray) {
     ++counters.ray_walks;
-    const Eigen::Vector3d a = ray.origin, b = ray.end;
-    // A re-walk need only cover the part of the segment inside the hole.
-    const Point from = t0 <= 0.0 ? to_cgal(a) : to_cgal(a + t0 * (b - a));
-    const Point to = t1 >= 1.0 ? to_cgal(b) : to_cgal(a + t1 * (b - a));
-    Cell& start = t0 <= 0.0 ? origin_hint : hint;
-    if (start == Cell() || !dt.tds().is_cell(start)) start = hint;
-    bool first = true;
-    for (Cell c : dt.segment_traverser_cell_handles(from, to, start)) {
+    if (!origin_hint_ok()) origin_hint = hint;
+    std::vector<Cell> out;
+    const uint64_t unsure = counters.unsure_crossings;
+    bool first = true, doubt = false;
+    for (Cell c : dt.segment_traverser_cell_handles(to_cgal(ray.origin), to_cgal(ray.end), origin_hint)) {
       if (first) {
-        start = c;   // rays of one keyframe share their origin
+        origin_hint = c;   // rays of one keyframe share their origin
         first = false;
       }
+      ++counters.cells_walked;
       if (dt.is_infinite(c)) continue;
+      if (crosses(c, ray)) {
+        out.push_back(c);
+      } else if (!c->has_vertex(points.at(ray.point).vertex)) {
+        doubt = true;   // touched only, away from the end: the segment is degenerate here
+      }
+    }
+    if (!doubt && counters.unsure_crossings == unsure) return out;
+    ++counters.degenerate_walks;
+    out.clear();
+    const K::Segment_3 segment(to_cgal(ray.origin), to_cgal(ray.end));
+    std::vector<Cell> queue{dt.locate(segment.source(), origin_hint)};
+    std::unordered_set<Cell, CGAL::Handle_hash_function> seen{queue.front()};
+    while (!queue.empty()) {
+      const Cell c = queue.back();
+      queue.pop_back();
+      if (dt.is_infinite(c)) continue;   // outside the box: the segment never goes there
+      if (crosses(c, ray)) out.push_back(c);
+      for (int i = 0; i < 4; ++i) {
+        const Cell n = c->neighbor(i);
+        if (dt.is_infinite(n) || !seen.insert(n).second) continue;
+        if (CGAL::do_intersect(segment, dt.tetrahedron(n))) queue.push_back(n);
+      }
+    }
+    return out;
+  }
+
+  // Records a ray in the cells it crosses; `changed` collects the cells that became
+  // carved. Ray lists stay sorted: a new ray is the newest id (appended); a ray put back
+  // (its point moved) is inserted in order.
+  enum class Walk { First, Again };
+  void walk(uint32_t r, std::vector<Cell>& changed, Walk mode) {
+    for (Cell c : crossed_cells(rays[r])) {
       auto& list = c->info().rays;
-      if (mode == Walk::Rewalk && !c->info().fresh) continue;
       if (mode == Walk::First) {
         if (list.empty()) changed.push_back(c);
         list.push_back(r);
@@ -133,10 +166,7 @@ struct Carver::Impl {
 
   // Takes a ray out of every cell it crosses; `changed` collects those no longer carved.
   void unwalk(uint32_t r, std::vector<Cell>& changed) {
-    const RayRecord& ray = rays[r];
-    if (!origin_hint_ok()) origin_hint = hint;
-    for (Cell c : dt.segment_traverser_cell_handles(to_cgal(ray.origin), to_cgal(ray.end), origin_hint)) {
-      if (dt.is_infinite(c)) continue;
+    for (Cell c : crossed_cells(rays[r])) {
       auto& list = c->info().rays;
       auto it = std::lower_bound(list.begin(), list.end(), r);
       if (it == list.end() || *it != r) continue;
@@ -163,16 +193,31 @@ struct Carver::Impl {
     if (CGAL::orientation(p[0], p[1], p[2], free) == CGAL::NEGATIVE) std::swap(t[1], t[2]);
     return t;
   }
+  FacetKey facet_key(Cell c, int i) const {
+    FacetKey key;
+    for (int k = 0; k < 3; ++k) key[k] = c->vertex((i + 1 + k) & 3)->info();
+    return sorted(key);
+  }
+  // Both cells of a facet say whether it is listed.
+  void set_listed(Cell c, int i, bool on) {
+    const Cell n = c->neighbor(i);
+    const int j = n->index(c);
+    const auto bit = [](int k) { return static_cast<uint8_t>(1u << k); };
+    if (on) {
+      c->info().listed |= bit(i);
+      n->info().listed |= bit(j);
+    } else {
+      c->info().listed &= static_cast<uint8_t>(~bit(i));
+      n->info().listed &= static_cast<uint8_t>(~bit(j));
+    }
+  }
+  bool listed(Cell c, int i) const { return c->info().listed & (1u << i); }
+
   void forget_facets(Cell c) {
     for (int i = 0; i < 4; ++i) {
-      FacetKey key;
-      bool box = false;
-      for (int k = 0; k < 3; ++k) {
-        key[k] = c->vertex((i + 1 + k) & 3)->info();
-        box = box || key[k] >= kFirstBoxId;
-      }
-      if (box) continue;
-      auto it = facets.find(sorted(key));
+      if (!listed(c, i)) continue;
+      auto it = facets.find(facet_key(c, i));
+      set_listed(c, i, false);
       if (it == facets.end()) continue;
       log.push_back({version + 1, it->second, false});
       facets.erase(it);
@@ -180,17 +225,18 @@ struct Carver::Impl {
   }
   void refresh_facets(Cell c) {
     for (int i = 0; i < 4; ++i) {
-      FacetKey key;
-      for (int k = 0; k < 3; ++k) key[k] = c->vertex((i + 1 + k) & 3)->info();
-      const FacetKey k = sorted(key);
       const auto t = surface_facet(c, i);
+      if (!t && !listed(c, i)) continue;
+      const FacetKey k = facet_key(c, i);
       auto it = facets.find(k);
       if (t && it == facets.end()) {
         facets.emplace(k, *t);
         log.push_back({version + 1, *t, true});
+        set_listed(c, i, true);
       } else if (!t && it != facets.end()) {
         log.push_back({version + 1, it->second, false});
         facets.erase(it);
+        set_listed(c, i, false);
       } else if (t && it->second != *t) {   // turned over: the free side changed
         log.push_back({version + 1, it->second, false});
         log.push_back({version + 1, *t, true});
@@ -201,8 +247,6 @@ struct Carver::Impl {
   void finish_event(std::vector<Cell>& touched) {
     for (Cell c : touched)
       if (dt.tds().is_cell(c)) refresh_facets(c);
-    for (Cell c : touched)
-      if (dt.tds().is_cell(c)) c->info().fresh = false;
     ++version;
     // Keep the log bounded: a consumer further behind gets everything instead.
     if (log.size() > 4 * facets.size() + 100000) {
@@ -211,27 +255,121 @@ struct Carver::Impl {
     }
   }
 
-  // A tetrahedron as four planes, normals pointing inside.
+  // A tetrahedron as four planes n.x = w, normals pointing inside, each with a bound on the
+  // rounding of n.x - w for any x in the working volume.
   struct Tetra {
-    std::array<Eigen::Vector3d, 4> n, q;
+    Eigen::Matrix<double, 4, 3> n;
+    Eigen::Vector4d w, eps;
   };
   static Tetra tetra(Cell c) {
     std::array<Eigen::Vector3d, 4> p;
     for (int i = 0; i < 4; ++i) p[i] = to_eigen(c->vertex(i)->point());
     Tetra t;
     for (int i = 0; i < 4; ++i) {
-      t.q[i] = p[(i + 1) & 3];
-      t.n[i] = (p[(i + 2) & 3] - t.q[i]).cross(p[(i + 3) & 3] - t.q[i]);
-      if (t.n[i].dot(p[i] - t.q[i]) < 0) t.n[i] = -t.n[i];
+      const Eigen::Vector3d& q = p[(i + 1) & 3];
+      const Eigen::Vector3d e1 = p[(i + 2) & 3] - q, e2 = p[(i + 3) & 3] - q;
+      Eigen::Vector3d n = e1.cross(e2);
+      if (n.dot(p[i] - q) < 0) n = -n;
+      t.n.row(i) = n.transpose();
+      t.w[i] = n.dot(q);
+      // About 1e4 times the worst rounding for coordinates of a few metres.
+      t.eps[i] = 1e-12 * e1.norm() * e2.norm() * kScale;
     }
     return t;
+  }
+  static constexpr double kScale = 10.0;   // metres: more than any distance in a working volume
+
+  // Whether segment a-b meets the open tetrahedron, decided in floating point only where
+  // the rounding bounds leave no doubt.
+  enum class Crossing { No, Yes, Unsure };
+  static Crossing crossing(const Tetra& t, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const Eigen::Vector4d fa = t.n * a - t.w, fb = t.n * b - t.w;
+    if (((fa.array() < -t.eps.array()) && (fb.array() < -t.eps.array())).any()) return Crossing::No;
+    double t0 = 0.0, t1 = 1.0, e0 = 0.0, e1 = 0.0;
+    bool unsure = false;
+    for (int i = 0; i < 4; ++i) {
+      const double f0 = fa[i], f1 = fb[i], eps = t.eps[i];
+      if (f0 > eps && f1 > eps) continue;
+      const double df = f1 - f0;
+      if (std::abs(df) <= 2 * eps) {   // along the face's plane
+        unsure = true;
+        continue;
+      }
+      const double x = f0 / -df, ex = 2 * eps / std::abs(df);
+      if (df > 0) {
+        if (x > t0) t0 = x;
+        e0 = std::max(e0, ex);
+      } else {
+        if (x < t1) t1 = x;
+        e1 = std::max(e1, ex);
+      }
+    }
+    const double gap = t1 - t0, margin = e0 + e1 + 1e-12;
+    if (gap < -margin) return Crossing::No;
+    return unsure || gap <= margin ? Crossing::Unsure : Crossing::Yes;
+  }
+  // The same for a cell with the segment's end b as its vertex j, exactly: the segment
+  // meets its interior iff it does so next to b, iff a lies strictly inside the cell's cone
+  // at b (on the inner side of the three faces through b).
+  bool crosses_at_end(Cell c, int j, const Point& a) const {
+    std::array<Point, 4> p;
+    for (int k = 0; k < 4; ++k) p[k] = c->vertex(k)->point();
+    for (int i = 0; i < 4; ++i) {
+      if (i == j) continue;
+      std::array<Point, 4> q = p;
+      q[i] = a;
+      if (CGAL::orientation(q[0], q[1], q[2], q[3]) != CGAL::POSITIVE) return false;
+    }
+    return true;
+  }
+  // The same in exact rationals for any cell. With vertex i replaced by x, the cell's
+  // orientation (positive inside) is linear along the segment; the segment is inside where
+  // all four are positive: an open interval, whose ends are compared exactly.
+  static bool crosses_exactly(Cell c, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    using Q = CGAL::Exact_rational;
+    auto face_value = [&](int i, const Eigen::Vector3d& x) -> Q {   // Q, not an expression of locals
+      std::array<std::array<Q, 3>, 4> p;
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector3d v = k == i ? x : to_eigen(c->vertex(k)->point());
+        p[k] = {Q(v.x()), Q(v.y()), Q(v.z())};
+      }
+      std::array<std::array<Q, 3>, 3> m;
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) m[r][k] = p[r + 1][k] - p[0][k];
+      return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+             m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    };
+    std::optional<Q> lo, hi;   // inside for lo < t < hi
+    for (int i = 0; i < 4; ++i) {
+      const Q fa = face_value(i, a), fb = face_value(i, b);
+      if (fa > 0 && fb > 0) continue;
+      if (fa <= 0 && fb <= 0) return false;
+      const Q r = fa / (fa - fb);
+      if (fa > 0) {
+        if (!hi || r < *hi) hi = r;
+      } else if (!lo || r > *lo) {
+        lo = r;
+      }
+    }
+    return !lo || !hi || *lo < *hi;
+  }
+  // Whether a ray crosses a finite cell's interior: the one test behind every carving
+  // decision, so that the incremental and the batch carving agree even where the geometry
+  // is degenerate (a ray through a point or along a facet).
+  bool crosses(Cell c, const RayRecord& ray, const Tetra* t = nullptr) {
+    for (int j = 0; j < 4; ++j)
+      if (c->vertex(j)->info() == ray.point) return crosses_at_end(c, j, to_cgal(ray.origin));
+    const Crossing x = t ? crossing(*t, ray.origin, ray.end) : crossing(tetra(c), ray.origin, ray.end);
+    if (x != Crossing::Unsure) return x == Crossing::Yes;
+    ++counters.unsure_crossings;
+    return crosses_exactly(c, ray.origin, ray.end);
   }
   // The part [t0, t1] of segment a-b inside the tetrahedron (empty: t0 > t1).
   static std::pair<double, double> clip(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Tetra& t) {
     double t0 = 0.0, t1 = 1.0;
-    const Eigen::Vector3d d = b - a;
+    const Eigen::Vector4d fa = t.n * a - t.w, fd4 = t.n * (b - a);
     for (int i = 0; i < 4; ++i) {
-      const double f0 = t.n[i].dot(a - t.q[i]), fd = t.n[i].dot(d);
+      const double f0 = fa[i], fd = fd4[i];
       if (std::abs(fd) < 1e-300) {
         if (f0 < 0) return {1.0, 0.0};
         continue;
@@ -243,14 +381,12 @@ struct Carver::Impl {
     return {t0, t1};
   }
 
-  // The rays that cross any of `cells`, each with the part of its segment that does
-  // (widened a little: inexact arithmetic must not cut a crossing short).
+  // A ray that crossed a cell about to go, with the part of its segment inside that cell.
   struct Affected {
     uint32_t ray;
     double t0, t1;
   };
-  std::vector<Affected> rays_of(const std::vector<Cell>& cells) const {
-    std::vector<Affected> all;
+  void collect_rays(const std::vector<Cell>& cells, std::vector<Affected>& out) const {
     for (Cell c : cells) {
       if (dt.is_infinite(c) || c->info().rays.empty()) continue;
       const Tetra t = tetra(c);
@@ -258,60 +394,120 @@ struct Carver::Impl {
         const RayRecord& ray = rays[r];
         auto [t0, t1] = clip(ray.origin, ray.end, t);
         if (t0 > t1 + 1e-9) t0 = 0.0, t1 = 1.0;   // numerically missed: walk it all
-        all.push_back({r, t0, t1});
+        out.push_back({r, t0, t1});
       }
     }
-    std::sort(all.begin(), all.end(), [](const Affected& x, const Affected& y) { return x.ray < y.ray; });
-    std::vector<Affected> out;
-    for (const auto& a : all) {
-      if (!out.empty() && out.back().ray == a.ray) {
-        out.back().t0 = std::min(out.back().t0, a.t0);
-        out.back().t1 = std::max(out.back().t1, a.t1);
-      } else {
-        out.push_back(a);
-      }
-    }
-    for (auto& a : out) a.t0 = std::max(0.0, a.t0 - 1e-6), a.t1 = std::min(1.0, a.t1 + 1e-6);
-    return out;
   }
 
-  // Inserts a vertex, re-walking only the rays that crossed the cells it replaces.
-  Vertex insert(uint32_t id, const Point& p, std::vector<Cell>& touched) {
+  // Puts each live ray of `affected` (those that crossed the cells that went) into the new
+  // `cells` that fill their hole and that it crosses. A test per (ray, cell) is much cheaper
+  // than walking the ray again.
+  void refill(const std::vector<Cell>& cells, std::vector<Affected>& affected, std::vector<Cell>& touched) {
+    std::sort(affected.begin(), affected.end(), [](const Affected& x, const Affected& y) { return x.ray < y.ray; });
+    struct Fill {
+      Cell cell;
+      Tetra tetra;
+      Eigen::AlignedBox3d box;
+    };
+    std::vector<Fill> fill;
+    for (Cell c : cells) {
+      if (dt.is_infinite(c)) continue;
+      Fill f{c, tetra(c), {}};
+      for (int k = 0; k < 4; ++k) f.box.extend(to_eigen(c->vertex(k)->point()));
+      fill.push_back(f);
+    }
+    // A big hole (a point far from the others) has hundreds of cells and thousands of rays:
+    // the cells are binned in a grid, so each ray is tested only against those near it.
+    Eigen::AlignedBox3d all;
+    for (const auto& f : fill) all.extend(f.box);
+    const int g = std::clamp(static_cast<int>(std::cbrt(static_cast<double>(fill.size()) / 4.0)), 1, 16);
+    const Eigen::Array3d bin_size = (all.sizes().array() / g).max(1e-12);
+    auto bin = [&](const Eigen::Vector3d& p) {
+      return ((p - all.min()).array() / bin_size).floor().max(0.0).min(g - 1.0).cast<int>().eval();
+    };
+    std::vector<std::vector<uint32_t>> bins(static_cast<size_t>(g * g * g));
+    auto for_bins = [&](const Eigen::AlignedBox3d& b, auto&& f) {
+      const Eigen::Array3i lo = bin(b.min()), hi = bin(b.max());
+      for (int x = lo.x(); x <= hi.x(); ++x)
+        for (int y = lo.y(); y <= hi.y(); ++y)
+          for (int z = lo.z(); z <= hi.z(); ++z) f(bins[static_cast<size_t>((x * g + y) * g + z)]);
+    };
+    for (uint32_t k = 0; k < fill.size(); ++k) for_bins(fill[k].box, [&](auto& b) { b.push_back(k); });
+    std::vector<uint32_t> seen(fill.size(), 0);
+    uint32_t stamp = 0;
+    for (size_t i = 0; i < affected.size();) {
+      const uint32_t r = affected[i].ray;
+      double t0 = 1.0, t1 = 0.0;
+      for (; i < affected.size() && affected[i].ray == r; ++i) {
+        t0 = std::min(t0, affected[i].t0);
+        t1 = std::max(t1, affected[i].t1);
+      }
+      const RayRecord& ray = rays[r];
+      if (!ray.alive) continue;
+      // The hole holds only the part of the ray that crossed the cells that went: cells
+      // whose boxes miss that part's box (widened well past rounding) are not crossed.
+      const Eigen::Vector3d d = ray.end - ray.origin;
+      Eigen::AlignedBox3d part(ray.origin + std::max(0.0, t0 - 1e-4) * d);
+      part.extend(ray.origin + std::min(1.0, t1 + 1e-4) * d);
+      part.min().array() -= 1e-6;
+      part.max().array() += 1e-6;
+      if (!all.intersects(part)) continue;
+      ++stamp;
+      for_bins(part, [&](const std::vector<uint32_t>& b) {
+        for (uint32_t k : b) {
+          if (seen[k] == stamp) continue;
+          seen[k] = stamp;
+          auto& [c, t, box] = fill[k];
+          if (!box.intersects(part) || !crosses(c, ray, &t)) continue;
+          if (c->info().rays.empty()) touched.push_back(c);
+          c->info().rays.push_back(r);   // rays come in ascending order: lists stay sorted
+        }
+      });
+    }
+  }
+
+  // Inserts a vertex in the hole of its conflict cells and puts the rays that crossed
+  // them into the new cells.
+  Vertex insert(uint32_t id, const Point& p, Cell where, std::vector<Cell>& touched) {
     std::vector<Cell> conflicts;
-    DT::Locate_type lt;
-    int li, lj;
-    const Cell where = dt.locate(p, lt, li, lj, hint);
-    dt.find_conflicts(p, where, CGAL::Emptyset_iterator(), std::back_inserter(conflicts));
-    const auto affected = rays_of(conflicts);
+    std::vector<DT::Facet> boundary;
+    dt.find_conflicts(p, where, std::back_inserter(boundary), std::back_inserter(conflicts));
+    std::vector<Affected> affected;
+    collect_rays(conflicts, affected);
     for (Cell c : conflicts) forget_facets(c);
-    const Vertex v = dt.insert(p, where);
+    const Vertex v = dt.insert_in_hole(p, conflicts.begin(), conflicts.end(), boundary.front().first, boundary.front().second);
     v->info() = id;
     std::vector<Cell> star;
     dt.incident_cells(v, std::back_inserter(star));
     touched.insert(touched.end(), star.begin(), star.end());
     points[id].vertex = v;
     hint = star.front();   // the located cell is gone with the conflict zone
-    std::vector<Cell> changed;
-    for (const auto& a : affected) walk(a.ray, changed, Walk::Rewalk, a.t0, a.t1);
-    touched.insert(touched.end(), changed.begin(), changed.end());
+    refill(star, affected, touched);
     return v;
   }
 
-  // Removes a vertex, re-walking only the rays that crossed the cells around it.
+  // Locates a new point; refuses one on an existing vertex.
+  std::expected<Cell, std::string> locate_new(const Point& p) const {
+    DT::Locate_type lt;
+    int li, lj;
+    const Cell c = dt.locate(p, lt, li, lj, hint);
+    if (lt == DT::VERTEX) return std::unexpected(fmt::format("coincides with point {}", c->vertex(li)->info()));
+    return c;
+  }
+
+  // Removes a vertex and puts the rays that crossed the cells around it into the new ones.
   void remove(Vertex v, std::vector<Cell>& touched) {
     std::vector<Cell> star;
     dt.incident_cells(v, std::back_inserter(star));
-    const auto affected = rays_of(star);
+    std::vector<Affected> affected;
+    collect_rays(star, affected);
     for (Cell c : star) forget_facets(c);
     std::vector<Cell> fresh;
     dt.remove_and_give_new_cells(v, std::back_inserter(fresh));
     // The neighbours of the new cells may change side of a facet too.
     touched.insert(touched.end(), fresh.begin(), fresh.end());
     hint = fresh.empty() ? Cell() : fresh.front();
-    std::vector<Cell> changed;
-    for (const auto& a : affected)
-      if (rays[a.ray].alive) walk(a.ray, changed, Walk::Rewalk, a.t0, a.t1);
-    touched.insert(touched.end(), changed.begin(), changed.end());
+    refill(fresh, affected, touched);
   }
 };
 
@@ -321,22 +517,53 @@ Carver::Carver(Carver&&) noexcept = default;
 Carver& Carver::operator=(Carver&&) noexcept = default;
 
 std::expected<void, std::string> Carver::add_point(uint32_t id, const Eigen::Vector3d& p) {
-  auto& m = *impl_;
-  auto refuse = [&](std::string why) {
-    ++m.counters.refused_points;
-    return std::unexpected(fmt::format("carve: point {}: {}", id, why));
-  };
-  if (id >= kFirstBoxId) return refuse("id is reserved for the working volume's corners");
-  if (m.points.contains(id)) return refuse("already in the map (move it instead)");
-  if (!m.inside(p)) return refuse(fmt::format("({:.3f}, {:.3f}, {:.3f}) is outside the working volume", p.x(), p.y(), p.z()));
-  DT::Locate_type lt;
-  int li, lj;
-  const Cell c = m.dt.locate(to_cgal(p), lt, li, lj, m.hint);
-  if (lt == DT::VERTEX) return refuse(fmt::format("coincides with point {}", c->vertex(li)->info()));
-  std::vector<Cell> touched;
-  m.insert(id, to_cgal(p), touched);
-  m.finish_event(touched);
+  const auto refused = add_points({{id, p}});
+  if (!refused.empty()) return std::unexpected(refused.front().second);
   return {};
+}
+
+std::vector<std::pair<uint32_t, std::string>> Carver::add_points(
+    const std::vector<std::pair<uint32_t, Eigen::Vector3d>>& batch) {
+  auto& m = *impl_;
+  std::vector<std::pair<uint32_t, std::string>> refused;
+  auto refuse = [&](uint32_t id, std::string why) {
+    ++m.counters.refused_points;
+    refused.emplace_back(id, fmt::format("carve: point {}: {}", id, why));
+  };
+  // In space-filling-curve order: each point is located from the last one's cells.
+  std::vector<size_t> order(batch.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::vector<Point> where(batch.size());
+  for (size_t i = 0; i < batch.size(); ++i)
+    if (batch[i].second.allFinite()) where[i] = to_cgal(batch[i].second);
+  CGAL::spatial_sort(order.begin(), order.end(),
+                     CGAL::Spatial_sort_traits_adapter_3<K, CGAL::Pointer_property_map<Point>::type>(
+                         CGAL::make_property_map(where)));
+  std::vector<Cell> touched;
+  for (size_t i : order) {
+    const auto& [id, p] = batch[i];
+    if (id >= kFirstBoxId) {
+      refuse(id, "id is reserved for the working volume's corners");
+      continue;
+    }
+    if (m.points.contains(id)) {
+      refuse(id, "already in the map (move it instead)");
+      continue;
+    }
+    if (!m.inside(p)) {
+      refuse(id, fmt::format("({:.3f}, {:.3f}, {:.3f}) is outside the working volume", p.x(), p.y(), p.z()));
+      continue;
+    }
+    const auto c = m.locate_new(where[i]);
+    if (!c) {
+      refuse(id, c.error());
+      continue;
+    }
+    m.insert(id, where[i], *c, touched);
+  }
+  if (refused.size() == batch.size()) return refused;   // nothing changed: no new version
+  m.finish_event(touched);
+  return refused;
 }
 
 std::expected<void, std::string> Carver::add_ray(uint32_t id, const Eigen::Vector3d& origin) {
@@ -402,9 +629,9 @@ std::expected<void, std::string> Carver::move_point(uint32_t id, const Eigen::Ve
   std::vector<Cell> touched;
   const std::vector<uint32_t> own = it->second.rays;
   for (uint32_t r : own) m.unwalk(r, touched);
-  for (uint32_t r : own) m.rays[r].alive = false;   // not re-walked while the point is away
+  for (uint32_t r : own) m.rays[r].alive = false;   // not put back while the point is away
   m.remove(it->second.vertex, touched);
-  m.insert(id, to_cgal(p), touched);
+  m.insert(id, to_cgal(p), *m.locate_new(to_cgal(p)), touched);
   std::vector<Cell> changed;
   for (uint32_t r : own) {
     m.rays[r].alive = true;
@@ -435,7 +662,6 @@ Carver Carver::rebuilt() const {
     o.walk(r, changed, Impl::Walk::First);
   }
   for (Cell c : o.dt.finite_cell_handles()) o.refresh_facets(c);
-  for (Cell c : o.dt.all_cell_handles()) c->info().fresh = false;
   o.log.clear();
   o.version = 1;
   o.log_start = 1;

@@ -4,11 +4,13 @@
 // O seeing point P) says the segment OP is empty, so every tetrahedron it crosses is carved;
 // the facets between carved and uncarved tetrahedra are the scene surface.
 //
-// Incremental: each cell keeps the ids of the rays that cross it. Inserting a point replaces
-// only its conflict cells and re-walks only the rays that crossed them (the paper's Fig. 5);
-// removing or moving a point does the same in the hole it leaves. The mesh is kept as a set
-// of boundary facets updated around the cells that changed, with a version counter and a
-// log, so a renderer or the link can take just what changed.
+// Incremental: each cell keeps the ids of the rays that cross its interior. Inserting a
+// point replaces only its conflict cells and puts only the rays that crossed them into the
+// new cells (the paper's Fig. 5); removing or moving a point does the same in the hole it
+// leaves. One exact test decides whether a ray crosses a cell, so the incremental result
+// equals the batch one even on degenerate geometry. The mesh is kept as a set of boundary
+// facets updated around the cells that changed, with a version counter and a log, so a
+// renderer or the link can take just what changed.
 //
 // CGAL stays inside carver.cpp (build times); this header is plain Eigen and std.
 #include <array>
@@ -17,6 +19,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -54,7 +57,10 @@ struct CarveCounters {
   uint64_t points = 0, rays = 0, cells = 0, carved_cells = 0, facets = 0;
   uint64_t refused_points = 0;   // outside the volume, duplicates, unknown ids
   uint64_t refused_rays = 0;     // origin outside the volume, unknown point
-  uint64_t ray_walks = 0;        // segments walked, first walks and re-walks
+  uint64_t ray_walks = 0;        // segments walked from camera to point
+  uint64_t cells_walked = 0;     // cells those walks went through
+  uint64_t unsure_crossings = 0; // ray-cell tests too close to call in floating point (done exactly)
+  uint64_t degenerate_walks = 0; // rays through a point or along an edge, searched cell by cell
 };
 
 class Carver {
@@ -66,6 +72,9 @@ class Carver {
 
   // Events. Each fails, saying why, without changing anything, for bad input.
   std::expected<void, std::string> add_point(uint32_t id, const Eigen::Vector3d& p);
+  // A keyframe's new points at once, in space-filling-curve order, as one version.
+  // Returns the refused points, each with why.
+  std::vector<std::pair<uint32_t, std::string>> add_points(const std::vector<std::pair<uint32_t, Eigen::Vector3d>>& points);
   // Keyframe camera centre `origin` saw point `id`.
   std::expected<void, std::string> add_ray(uint32_t id, const Eigen::Vector3d& origin);
   // Bundle adjustment moved the point: its rays follow it.

@@ -1,5 +1,7 @@
 #include "core/carve/map_follower.h"
 
+#include <unordered_set>
+
 namespace pd::carve {
 
 MapFollower::MapFollower(WorkingVolume volume, double move_threshold_m)
@@ -10,25 +12,41 @@ void MapFollower::add_ray(uint32_t point, const Eigen::Vector3d& origin) {
   if (!carver_.add_ray(point, origin)) ++counters_.refused;
 }
 
+// A run of new points goes in as one batch, then their rays.
+void MapFollower::add_points(const std::vector<const recon::MapEvent*>& run) {
+  std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
+  for (const auto* e : run) batch.emplace_back(e->id, e->position);
+  const auto refused = carver_.add_points(batch);
+  counters_.refused += refused.size();
+  std::unordered_set<uint32_t> out;
+  for (const auto& [id, why] : refused) out.insert(id);
+  for (const auto* e : run) {
+    if (out.contains(e->id)) continue;
+    carved_at_[e->id] = e->position;
+    for (const auto& o : e->observers) add_ray(e->id, o);
+  }
+}
+
 void MapFollower::apply(const std::vector<recon::MapEvent>& events) {
   using K = recon::MapEventKind;
+  std::vector<const recon::MapEvent*> run;
   for (const auto& e : events) {
     if (e.sequence <= last_sequence_) continue;   // already applied
     last_sequence_ = e.sequence;
     ++counters_.events;
+    if (e.kind == K::PointAdded) {
+      run.push_back(&e);
+      continue;
+    }
+    if (!run.empty()) add_points(run);
+    run.clear();
     switch (e.kind) {
       case K::MapReset:
         carver_ = Carver(volume_);
         carved_at_.clear();
         break;
       case K::PointAdded:
-        if (carver_.add_point(e.id, e.position)) {
-          carved_at_[e.id] = e.position;
-          for (const auto& o : e.observers) add_ray(e.id, o);
-        } else {
-          ++counters_.refused;
-        }
-        break;
+        break;   // batched above
       case K::KeyframeAdded:
         for (uint32_t p : e.points) add_ray(p, e.position);
         break;
@@ -59,6 +77,7 @@ void MapFollower::apply(const std::vector<recon::MapEvent>& events) {
         break;   // the carver has no single-ray removal; the ray stays until its point goes
     }
   }
+  if (!run.empty()) add_points(run);
 }
 
 }  // namespace pd::carve

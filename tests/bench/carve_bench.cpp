@@ -43,33 +43,37 @@ int main(int argc, char** argv) {
     const auto w = test::make_carving_workload(static_cast<uint32_t>(seed), keyframes);
     carve::Carver c({{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5});
     std::vector<std::pair<size_t, double>> events;   // points after the event, its time
-    std::vector<double> walks, insert_share;
+    std::vector<double> walks, steps, insert_share;
     size_t points = 0;
     for (const auto& e : w.events) {
-      const auto before = c.counters().ray_walks;
+      const auto before = c.counters().ray_walks, cells_before = c.counters().cells_walked;
       const auto t = Clock::now();
-      for (uint32_t id : e.new_points) (void)c.add_point(id, w.points[id]);
+      std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
+      for (uint32_t id : e.new_points) batch.emplace_back(id, w.points[id]);
+      (void)c.add_points(batch);
       const double insert_ms = ms_since(t);
       for (uint32_t id : e.rays) (void)c.add_ray(id, e.camera);
       events.emplace_back(points += e.new_points.size(), ms_since(t));
       insert_share.push_back(insert_ms / std::max(events.back().second, 1e-9));
       walks.push_back(static_cast<double>(c.counters().ray_walks - before));
+      steps.push_back(static_cast<double>(c.counters().cells_walked - cells_before));
     }
     fmt::print("seed {}: {} keyframes, {} points, {} rays, {} cells ({} carved), {} facets\n", seed, w.events.size(),
                c.counters().points, c.counters().rays, c.counters().cells, c.counters().carved_cells,
                c.counters().facets);
     for (size_t n : {1000u, 5000u, 20000u}) {
-      std::vector<double> win, wk, share;
+      std::vector<double> win, wk, st, share;
       for (size_t i = 0; i < events.size(); ++i)
         if (events[i].first > n - 500 && events[i].first <= n) {
           win.push_back(events[i].second);
           wk.push_back(walks[i]);
+          st.push_back(steps[i]);
           share.push_back(insert_share[i]);
         }
       if (win.empty()) continue;
-      fmt::print("  event at {:>5} points: median {:7.2f} ms, p95 {:7.2f} ms ({} events, {:.0f} segment walks each, "
-                 "{:.0f}% in point insertion)\n",
-                 n, percentile(win, 0.5), percentile(win, 0.95), win.size(), percentile(wk, 0.5),
+      fmt::print("  event at {:>5} points: median {:7.2f} ms, p95 {:7.2f} ms ({} events, {:.0f} segment walks through {:.0f} cells "
+                 "each, {:.0f}% in point insertion)\n",
+                 n, percentile(win, 0.5), percentile(win, 0.95), win.size(), percentile(wk, 0.5), percentile(st, 0.5),
                  100 * percentile(share, 0.5));
     }
     auto t = Clock::now();

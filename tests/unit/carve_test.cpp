@@ -8,6 +8,8 @@
 #include <fstream>
 #include <random>
 
+#include <fmt/format.h>
+
 #include "core/carve/carver.h"
 #include "tests/support/carving_workload.h"
 
@@ -16,11 +18,18 @@ namespace {
 
 WorkingVolume bench_volume() { return {{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5}; }
 
-// Feeds keyframe events [from, to); rays to points removed earlier (`removed`) are refused.
+// Feeds keyframe events [from, to), odd ones a point at a time and even ones as a batch
+// (the way the map follower does); rays to points removed earlier (`removed`) are refused.
 void apply(Carver& c, const test::CarvingWorkload& w, size_t from, size_t to, const std::set<uint32_t>& removed = {}) {
   for (size_t k = from; k < to; ++k) {
     const auto& e = w.events[k];
-    for (uint32_t id : e.new_points) ASSERT_TRUE(c.add_point(id, w.points[id]));
+    if (k % 2) {
+      for (uint32_t id : e.new_points) ASSERT_TRUE(c.add_point(id, w.points[id]));
+    } else {
+      std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
+      for (uint32_t id : e.new_points) batch.emplace_back(id, w.points[id]);
+      ASSERT_TRUE(c.add_points(batch).empty());
+    }
     for (uint32_t id : e.rays) ASSERT_EQ(c.add_ray(id, e.camera).has_value(), !removed.contains(id)) << id;
   }
 }
@@ -136,6 +145,25 @@ TEST(Carve, BadInputIsRefusedAndChangesNothing) {
   EXPECT_EQ(c.counters().refused_points, 7u);
   EXPECT_EQ(c.counters().refused_rays, 2u);
   EXPECT_EQ(c.counters().points, 1u);
+
+  // In a batch, each bad point is refused by id and the good ones go in.
+  const auto refused = c.add_points({{5, {0.3, 0.3, 0.0}},
+                                     {6, {50, 0, 0}},
+                                     {7, {0.3, 0.3, 0.0}},     // on point 5, just added
+                                     {5, {0.4, 0.3, 0.0}},     // id 5 again
+                                     {8, {0.1, -0.2, 0.1}}});
+  std::set<uint32_t> ids;
+  for (const auto& [id, why] : refused) {
+    ids.insert(id);
+    EXPECT_NE(why.find(fmt::format("point {}", id)), std::string::npos) << why;
+  }
+  EXPECT_EQ(refused.size(), 3u);
+  EXPECT_EQ(ids, (std::set<uint32_t>{5, 6, 7}));
+  EXPECT_EQ(c.counters().points, 3u);
+  EXPECT_GT(c.version(), before);
+  const auto v = c.version();
+  EXPECT_EQ(c.add_points({{9, {NAN, 0, 0}}}).size(), 1u);
+  EXPECT_EQ(c.version(), v);   // nothing went in: no new version
 }
 
 TEST(Carve, CoplanarPointsAndSingleObservationsStillCarve) {
@@ -151,6 +179,68 @@ TEST(Carve, CoplanarPointsAndSingleObservationsStillCarve) {
   ASSERT_FALSE(m.triangles.empty());
   for (const auto& v : m.vertices) EXPECT_NEAR(v.z(), 0.0, 1e-12);
   for (const auto& n : m.normals) EXPECT_GT(n.z(), 0.9);   // facing up, where the camera is
+}
+
+// A lattice of points and cameras: cospherical and coplanar everywhere, rays exactly
+// through other points and along facets; `jitter` moves every point by up to that much.
+struct Lattice {
+  std::vector<std::pair<uint32_t, Eigen::Vector3d>> points;
+  std::vector<Eigen::Vector3d> cameras{{0, 0, 0.8}, {0.3, 0.3, 0.6}, {-0.4, 0.0, 0.4}};
+};
+Lattice lattice(double jitter) {
+  Lattice l;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-jitter, jitter);
+  uint32_t id = 0;
+  for (int x = -3; x <= 3; ++x)
+    for (int y = -3; y <= 3; ++y)
+      for (int z = 0; z <= 2; ++z)
+        l.points.emplace_back(id++, Eigen::Vector3d(0.1 * x + u(rng), 0.1 * y + u(rng), 0.1 * z + u(rng)));
+  return l;
+}
+// Half the points as one batch, the rest one at a time, each point's rays right after it;
+// then removals and moves.
+void feed(Carver& c, const Lattice& l, bool reversed) {
+  auto pts = l.points;
+  if (reversed) std::reverse(pts.begin(), pts.end());
+  const std::vector<std::pair<uint32_t, Eigen::Vector3d>> first(pts.begin(), pts.begin() + static_cast<long>(pts.size() / 2));
+  ASSERT_TRUE(c.add_points(first).empty());
+  for (const auto& [i, p] : first)
+    for (const auto& o : l.cameras) ASSERT_TRUE(c.add_ray(i, o));
+  for (size_t k = pts.size() / 2; k < pts.size(); ++k) {
+    ASSERT_TRUE(c.add_point(pts[k].first, pts[k].second));
+    for (const auto& o : l.cameras) ASSERT_TRUE(c.add_ray(pts[k].first, o));
+  }
+}
+void edit(Carver& c, const Lattice& l) {
+  for (uint32_t i = 0; i < l.points.size(); i += 7) ASSERT_TRUE(c.remove_point(i));
+  for (uint32_t i = 3; i < l.points.size(); i += 11)
+    if (i % 7) {
+      ASSERT_TRUE(c.move_point(i, l.points[i].second + Eigen::Vector3d(0.05, 0.0, 0.0)));
+    }
+}
+
+TEST(Carve, NearDegenerateGeometryStillEqualsTheBatchRebuild) {
+  // Off the lattice by a nanometre: too close to call in floating point, decided exactly.
+  const Lattice l = lattice(1e-9);
+  Carver c({{-1, -1, -1}, {1, 1, 1}, 0.5});
+  feed(c, l, false);
+  EXPECT_EQ(c.carved_cells(), c.rebuilt().carved_cells());
+  edit(c, l);
+  EXPECT_EQ(c.carved_cells(), c.rebuilt().carved_cells());
+  EXPECT_GT(c.counters().carved_cells, 100u);
+  EXPECT_GT(c.counters().unsure_crossings, 0u);
+}
+
+TEST(Carve, OnDegenerateGeometryTheBatchCarvingDoesNotDependOnOrder) {
+  // Exactly on the lattice, the rays that cross a cell are defined exactly, whichever way
+  // the points came.
+  const Lattice l = lattice(0.0);
+  Carver a({{-1, -1, -1}, {1, 1, 1}, 0.5}), b({{-1, -1, -1}, {1, 1, 1}, 0.5});
+  feed(a, l, false);
+  feed(b, l, true);
+  EXPECT_EQ(a.rebuilt().carved_cells(), b.rebuilt().carved_cells());
+  EXPECT_GT(a.counters().degenerate_walks, 0u);
 }
 
 TEST(Carve, WritesPlyAndObj) {

@@ -16,16 +16,19 @@ add_subdirectory(link)
 add_library(pd_render STATIC
   render/egl_context.cpp
   render/gl_program.cpp
-  render/offscreen_target.cpp)
-target_link_libraries(pd_render PUBLIC PkgConfig::EGL PkgConfig::GLES fmt::fmt)
+  render/offscreen_target.cpp
+  render/lens_camera.cpp)
+target_link_libraries(pd_render PUBLIC PkgConfig::EGL PkgConfig::GLES fmt::fmt pd_geometry)
 target_include_directories(pd_render PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_library(pd_predict STATIC
   predict/scene_plane.cpp
   predict/plane_warp.cpp
   predict/image_quality.cpp
-  predict/predictor.cpp)
-target_link_libraries(pd_predict PUBLIC pd_geometry pd_drivers pd_opencv)
+  predict/predictor.cpp
+  predict/keyframe_ranking.cpp
+  predict/model_renderer.cpp)
+target_link_libraries(pd_predict PUBLIC pd_geometry pd_drivers pd_opencv pd_render)
 # The warp's per-pixel loops only vectorize with the full cost model (-O2's "very cheap"
 # model refuses loops of unknown length).
 set_source_files_properties(predict/plane_warp.cpp PROPERTIES COMPILE_OPTIONS "-O3")

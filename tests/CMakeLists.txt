@@ -42,7 +42,8 @@ set(PD_TEST_LIBS pd_linux_backends)
 pd_test(linux_backends_test unit/linux_backends_test.cpp)
 
 set(PD_TEST_LIBS pd_mocks pd_predict)
-pd_test(render_test integration/scene_render_test.cpp integration/camera_mock_test.cpp)
+pd_test(render_test integration/scene_render_test.cpp integration/camera_mock_test.cpp
+        integration/model_render_test.cpp)
 
 set(PD_TEST_LIBS pd_site pd_mocks)
 pd_test(remote_site_test integration/remote_site_test.cpp)

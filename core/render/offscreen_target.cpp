@@ -1,5 +1,7 @@
 #include "core/render/offscreen_target.h"
 
+#include <algorithm>
+
 #include <cstring>
 
 #include <fmt/format.h>
@@ -49,20 +51,25 @@ void OffscreenTarget::bind() const {
   glViewport(0, 0, width_, height_);
 }
 
-void OffscreenTarget::read_rgb(std::vector<uint8_t>& out) const {
+void OffscreenTarget::read_rgba(std::vector<uint8_t>& out) const {
   std::vector<uint8_t> rgba(static_cast<size_t>(width_) * height_ * 4);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+  out.resize(rgba.size());
+  const size_t row = static_cast<size_t>(width_) * 4;
+  for (int y = 0; y < height_; ++y)
+    std::copy_n(rgba.data() + static_cast<size_t>(height_ - 1 - y) * row, row, out.data() + static_cast<size_t>(y) * row);
+}
+
+void OffscreenTarget::read_rgb(std::vector<uint8_t>& out) const {
+  std::vector<uint8_t> rgba;
+  read_rgba(rgba);
   out.resize(static_cast<size_t>(width_) * height_ * 3);
-  for (int y = 0; y < height_; ++y) {
-    const uint8_t* src = rgba.data() + static_cast<size_t>(height_ - 1 - y) * width_ * 4;
-    uint8_t* dst = out.data() + static_cast<size_t>(y) * width_ * 3;
-    for (int x = 0; x < width_; ++x) {
-      dst[3 * x] = src[4 * x];
-      dst[3 * x + 1] = src[4 * x + 1];
-      dst[3 * x + 2] = src[4 * x + 2];
-    }
+  for (size_t i = 0, n = static_cast<size_t>(width_) * height_; i < n; ++i) {
+    out[3 * i] = rgba[4 * i];
+    out[3 * i + 1] = rgba[4 * i + 1];
+    out[3 * i + 2] = rgba[4 * i + 2];
   }
 }
 

@@ -22,6 +22,7 @@ class OffscreenTarget {
   GLuint color_texture() const { return color_; }
   // RGB rows, top row first (GL's origin is the bottom row).
   void read_rgb(std::vector<uint8_t>& out) const;
+  void read_rgba(std::vector<uint8_t>& out) const;
 
  private:
   OffscreenTarget() = default;

@@ -35,25 +35,6 @@ void main() {
   colour = vec4(texture(albedo, v_uv).rgb * shade, 1.0);
 })";
 
-// Per output pixel: the undistorted ray from the look-up table, then the pinhole image there.
-const char* kLensVs = R"(#version 300 es
-void main() {
-  vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);
-  gl_Position = vec4(p, 0.0, 1.0);
-})";
-
-const char* kLensFs = R"(#version 300 es
-precision highp float;
-uniform highp sampler2D rays;
-uniform sampler2D pinhole;
-uniform vec4 bounds;   // xmin, xmax, ymin, ymax of undistorted normalized coordinates
-out vec4 colour;
-void main() {
-  vec2 xu = texelFetch(rays, ivec2(gl_FragCoord.xy), 0).xy;
-  vec2 st = vec2((xu.x - bounds.x) / (bounds.y - bounds.x), (bounds.w - xu.y) / (bounds.w - bounds.z));
-  colour = vec4(texture(pinhole, st).rgb, 1.0);
-})";
-
 struct Vertex {
   float p[3], n[3], uv[2];
 };
@@ -89,62 +70,25 @@ GLuint upload_texture(const cv::Mat& rgb) {
 
 }  // namespace
 
-SceneRenderer::SceneRenderer(geo::CameraIntrinsics camera, render::GlProgram scene, render::GlProgram lens,
-                             render::OffscreenTarget pinhole, render::OffscreenTarget output)
-    : camera_(camera),
-      scene_program_(std::move(scene)),
-      lens_program_(std::move(lens)),
-      pinhole_(std::move(pinhole)),
-      output_(std::move(output)) {}
+SceneRenderer::SceneRenderer(geo::CameraIntrinsics camera, render::GlProgram scene, std::unique_ptr<render::LensPass> lens,
+                             render::OffscreenTarget pinhole)
+    : camera_(camera), scene_program_(std::move(scene)), lens_(std::move(lens)), pinhole_(std::move(pinhole)) {}
 
 SceneRenderer::~SceneRenderer() {
   if (!textures_.empty()) glDeleteTextures(static_cast<GLsizei>(textures_.size()), textures_.data());
-  if (lut_) glDeleteTextures(1, &lut_);
   if (vbo_) glDeleteBuffers(1, &vbo_);
   if (vao_) glDeleteVertexArrays(1, &vao_);
-  if (lens_vao_) glDeleteVertexArrays(1, &lens_vao_);
 }
 
 std::expected<std::unique_ptr<SceneRenderer>, std::string> SceneRenderer::create(const SyntheticScene& scene,
                                                                                  const geo::CameraIntrinsics& cam) {
   auto sp = render::GlProgram::build(kSceneVs, kSceneFs);
   if (!sp) return std::unexpected("scene shader: " + sp.error());
-  auto lp = render::GlProgram::build(kLensVs, kLensFs);
-  if (!lp) return std::unexpected("lens shader: " + lp.error());
-
-  // Undistorted rays of every output pixel, rows in GL order (bottom first), and their bounds.
-  std::vector<float> rays(static_cast<size_t>(cam.width) * cam.height * 2);
-  double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
-  for (int gy = 0; gy < cam.height; ++gy) {
-    const int row = cam.height - 1 - gy;
-    for (int x = 0; x < cam.width; ++x) {
-      const Eigen::Vector2d xu = geo::pixel_to_normalized(cam, {double(x), double(row)});
-      rays[2 * (static_cast<size_t>(gy) * cam.width + x)] = static_cast<float>(xu.x());
-      rays[2 * (static_cast<size_t>(gy) * cam.width + x) + 1] = static_cast<float>(xu.y());
-      xmin = std::min(xmin, xu.x()), xmax = std::max(xmax, xu.x());
-      ymin = std::min(ymin, xu.y()), ymax = std::max(ymax, xu.y());
-    }
-  }
-  // A little margin for bilinear sampling at the edges.
-  const double mx = 2.0 / cam.fx, my = 2.0 / cam.fy;
-  xmin -= mx, xmax += mx, ymin -= my, ymax += my;
-  // Keep at least the lens's central sampling density across the wider pinhole image.
-  const int pw = static_cast<int>(std::ceil((xmax - xmin) * cam.fx));
-  const int ph = static_cast<int>(std::ceil((ymax - ymin) * cam.fy));
-  auto pinhole = render::OffscreenTarget::create(pw, ph, true);
+  auto lens = render::LensPass::create(cam);
+  if (!lens) return std::unexpected(lens.error());
+  auto pinhole = render::OffscreenTarget::create((*lens)->frame().width, (*lens)->frame().height, true);
   if (!pinhole) return std::unexpected(pinhole.error());
-  auto output = render::OffscreenTarget::create(cam.width, cam.height, false);
-  if (!output) return std::unexpected(output.error());
-
-  auto r = std::unique_ptr<SceneRenderer>(
-      new SceneRenderer(cam, std::move(*sp), std::move(*lp), std::move(*pinhole), std::move(*output)));
-  r->xmin_ = xmin, r->xmax_ = xmax, r->ymin_ = ymin, r->ymax_ = ymax;
-
-  glGenTextures(1, &r->lut_);
-  glBindTexture(GL_TEXTURE_2D, r->lut_);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RG32F, cam.width, cam.height, 0, GL_RG, GL_FLOAT, rays.data());
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  auto r = std::unique_ptr<SceneRenderer>(new SceneRenderer(cam, std::move(*sp), std::move(*lens), std::move(*pinhole)));
 
   for (const auto& t : scene.textures) r->textures_.push_back(upload_texture(t));
 
@@ -185,30 +129,13 @@ std::expected<std::unique_ptr<SceneRenderer>, std::string> SceneRenderer::create
   glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, n)));
   glEnableVertexAttribArray(2);
   glVertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, uv)));
-  glGenVertexArrays(1, &r->lens_vao_);
   glBindVertexArray(0);
   if (auto e = render::check_gl("scene upload"); !e) return std::unexpected(e.error());
   return r;
 }
 
 std::expected<void, std::string> SceneRenderer::render(const geo::Pose& T_world_camera, cv::Mat& out) {
-  // View: camera coordinates (x right, y down, z forward) to GL eye coordinates (y up, -z forward).
-  Eigen::Matrix4d flip = Eigen::Matrix4d::Identity();
-  flip(1, 1) = -1;
-  flip(2, 2) = -1;
-  const Eigen::Matrix4d view = flip * T_world_camera.inverse().matrix();
-  const double n = 0.02, f = 5.0;
-  const double l = xmin_ * n, r = xmax_ * n, b = -ymax_ * n, t = -ymin_ * n;
-  Eigen::Matrix4d proj = Eigen::Matrix4d::Zero();
-  proj(0, 0) = 2 * n / (r - l);
-  proj(0, 2) = (r + l) / (r - l);
-  proj(1, 1) = 2 * n / (t - b);
-  proj(1, 2) = (t + b) / (t - b);
-  proj(2, 2) = -(f + n) / (f - n);
-  proj(2, 3) = -2 * f * n / (f - n);
-  proj(3, 2) = -1;
-  const Eigen::Matrix4f vp = (proj * view).cast<float>();
-
+  const Eigen::Matrix4f vp = render::view_projection(T_world_camera, lens_->frame(), 0.02, 5.0);
   pinhole_.bind();
   glEnable(GL_DEPTH_TEST);
   glEnable(GL_CULL_FACE);
@@ -224,25 +151,11 @@ std::expected<void, std::string> SceneRenderer::render(const geo::Pose& T_world_
     glBindTexture(GL_TEXTURE_2D, batch.texture);
     glDrawArrays(GL_TRIANGLES, batch.first, batch.count);
   }
-
-  output_.bind();
-  glDisable(GL_DEPTH_TEST);
-  glDisable(GL_CULL_FACE);
-  glUseProgram(lens_program_.id());
-  glActiveTexture(GL_TEXTURE0);
-  glBindTexture(GL_TEXTURE_2D, lut_);
-  glUniform1i(lens_program_.uniform("rays"), 0);
-  glActiveTexture(GL_TEXTURE1);
-  glBindTexture(GL_TEXTURE_2D, pinhole_.color_texture());
-  glUniform1i(lens_program_.uniform("pinhole"), 1);
-  glUniform4f(lens_program_.uniform("bounds"), float(xmin_), float(xmax_), float(ymin_), float(ymax_));
-  glBindVertexArray(lens_vao_);
-  glDrawArrays(GL_TRIANGLES, 0, 3);
   glBindVertexArray(0);
-  glActiveTexture(GL_TEXTURE0);
   if (auto e = render::check_gl("scene render"); !e) return std::unexpected(e.error());
+  if (auto e = lens_->apply(pinhole_.color_texture()); !e) return std::unexpected(e.error());
 
-  output_.read_rgb(readback_);
+  lens_->read_rgb(readback_);
   out.create(camera_.height, camera_.width, CV_8UC3);
   std::copy(readback_.begin(), readback_.end(), out.data);
   // The lens and sensor are not perfectly sharp (MTF, demosaicing).

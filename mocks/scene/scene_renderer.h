@@ -12,6 +12,7 @@
 #include "core/geometry/camera_model.h"
 #include "core/geometry/pose.h"
 #include "core/render/gl_program.h"
+#include "core/render/lens_camera.h"
 #include "core/render/offscreen_target.h"
 #include "mocks/scene/synthetic_scene.h"
 
@@ -34,13 +35,13 @@ class SceneRenderer {
     GLint first;
     GLsizei count;
   };
-  SceneRenderer(geo::CameraIntrinsics camera, render::GlProgram scene, render::GlProgram lens,
-                render::OffscreenTarget pinhole, render::OffscreenTarget output);
+  SceneRenderer(geo::CameraIntrinsics camera, render::GlProgram scene, std::unique_ptr<render::LensPass> lens,
+                render::OffscreenTarget pinhole);
   geo::CameraIntrinsics camera_;
-  render::GlProgram scene_program_, lens_program_;
-  render::OffscreenTarget pinhole_, output_;
-  double xmin_ = 0, xmax_ = 0, ymin_ = 0, ymax_ = 0;   // undistorted bounds of the image
-  GLuint vao_ = 0, vbo_ = 0, lens_vao_ = 0, lut_ = 0;
+  render::GlProgram scene_program_;
+  std::unique_ptr<render::LensPass> lens_;
+  render::OffscreenTarget pinhole_;
+  GLuint vao_ = 0, vbo_ = 0;
   std::vector<GLuint> textures_;
   std::vector<Batch> batches_;
   std::vector<uint8_t> readback_;

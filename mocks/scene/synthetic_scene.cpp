@@ -1,5 +1,7 @@
 #include "mocks/scene/synthetic_scene.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <random>
 
@@ -244,6 +246,35 @@ double SyntheticScene::distance_to_surface(const geo::Vec3& p) const {
     }
   }
   return inside > 0 ? inside : (std::isfinite(outside) ? outside : 0.0);
+}
+
+
+SyntheticScene::TriangleMesh SyntheticScene::surface_mesh(double max_edge) const {
+  TriangleMesh m;
+  // A face from corner o along edges u and v (u x v points out), cut into a grid.
+  auto face = [&](const geo::Vec3& o, const geo::Vec3& u, const geo::Vec3& v) {
+    const int nu = std::max(1, static_cast<int>(std::ceil(u.norm() / max_edge)));
+    const int nv = std::max(1, static_cast<int>(std::ceil(v.norm() / max_edge)));
+    const auto first = static_cast<uint32_t>(m.vertices.size());
+    for (int j = 0; j <= nv; ++j)
+      for (int i = 0; i <= nu; ++i) m.vertices.push_back((o + u * (double(i) / nu) + v * (double(j) / nv)).cast<float>());
+    auto at = [&](int i, int j) { return first + static_cast<uint32_t>(j * (nu + 1) + i); };
+    for (int j = 0; j < nv; ++j)
+      for (int i = 0; i < nu; ++i) {
+        m.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+        m.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+      }
+  };
+  for (const auto& b : boxes) {
+    const geo::Vec3 lo = b.min, hi = b.max, d = hi - lo;
+    const geo::Vec3 x(d.x(), 0, 0), y(0, d.y(), 0), z(0, 0, d.z());
+    face({lo.x(), lo.y(), hi.z()}, x, y);    // top, +z
+    face(lo, x, z);                          // -y side
+    face({hi.x(), lo.y(), lo.z()}, y, z);    // +x
+    face({hi.x(), hi.y(), lo.z()}, -x, z);   // +y
+    face({lo.x(), hi.y(), lo.z()}, -y, z);   // -x
+  }
+  return m;
 }
 
 }  // namespace pd::mocks

@@ -2,6 +2,7 @@
 // The synthetic scene the mock camera sees: a work bench with textured circuit-board panels
 // at different heights, raised components on them, and four letter targets A-D. Real depth
 // variation, so a plane warp is visibly imperfect. World frame: z up, bench top at z = 0.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -37,6 +38,14 @@ struct SyntheticScene {
   // How far `p` is from the scene's surface (the boundary of the union of the boxes), m:
   // the truth a reconstructed point is scored against.
   double distance_to_surface(const geo::Vec3& p) const;
+
+  // The true surface as triangles (each box's top and sides, outward), faces cut into
+  // squares of at most `max_edge` metres: the mesh a perfect reconstruction would carve.
+  struct TriangleMesh {
+    std::vector<Eigen::Vector3f> vertices;
+    std::vector<std::array<uint32_t, 3>> triangles;
+  };
+  TriangleMesh surface_mesh(double max_edge) const;
 
   // The standard bench; the same for every run (the run's seed changes noise, not the scene).
   static SyntheticScene workbench();

@@ -25,7 +25,7 @@ set(PD_TEST_LIBS pd_carve pd_test_support)
 pd_test(carve_test unit/carve_test.cpp)
 
 set(PD_TEST_LIBS pd_predict)
-pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp)
+pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp unit/mode_selector_test.cpp)
 
 set(PD_TEST_LIBS pd_mocks pd_drivers)
 pd_test(drivers_mocks_test unit/wam_driver_test.cpp unit/wam_model_test.cpp unit/phantom_driver_test.cpp unit/camera_driver_test.cpp
@@ -66,6 +66,8 @@ add_test(NAME pd_sim_cli_unknown_flag_rc COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TA
 add_test(NAME pd_sim_cli_bad_size COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
   -DARGS=--size\;640by480 -DEXPECT_RC=2 -DEXPECT_TEXT=--size -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 
+add_test(NAME pd_sim_cli_bad_mode COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
+  -DARGS=--mode\;holographic -DEXPECT_RC=2 -DEXPECT_TEXT=--mode -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_sim_cli_bad_config COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>
   -DARGS=--config\;/nonexistent/rig.json -DEXPECT_RC=2 -DEXPECT_TEXT=--config -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_sim_cli_help COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>

@@ -12,11 +12,15 @@ import json, sys
 m = json.load(open(sys.argv[1]))
 for k in ("duration_s", "delay_s", "frames", "modes", "timing"):
     assert k in m, k
-for mode in ("delayed", "plane"):
+for mode in ("delayed", "plane", "structure", "model", "shown"):
     for k in ("psnr_db", "ssim", "psnr_db_moving", "ssim_moving"):
         assert k in m["modes"][mode], (mode, k)
-for k in ("predict_ms_p50", "predict_ms_p99"):
+for k in ("predict_ms_p50", "predict_ms_p99", "render_ms_p50", "render_ms_p99"):
     assert k in m["timing"], k
+for mode in ("delayed", "plane", "structure", "model"):
+    assert mode in m["mode_share"], mode
+    assert mode in m["timing"]["render_ms_p50"] and mode in m["timing"]["render_ms_p99"], mode
+assert abs(sum(m["mode_share"].values()) - (1.0 if m["frames"] else 0.0)) < 1e-9, m["mode_share"]
 for k in ("ate_cm", "point_err_cm", "points", "keyframes", "tracking_ms_p50", "tracking_ms_p99", "lost_frames",
           "mesh_facets"):
     assert k in m["recon"], k

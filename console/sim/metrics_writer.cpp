@@ -26,8 +26,19 @@ nlohmann::json metrics_json(const SimOptions& o, const SimResult& r) {
                    {"ssim_moving", mean(s.ssim_moving)}};
   j["modes"] = modes;
   j["mode_frames"] = r.mode_frames;
+  nlohmann::json share = nlohmann::json::object(), p50 = nlohmann::json::object(), p99 = nlohmann::json::object();
+  for (const char* m : {"delayed", "plane", "structure", "model"}) {
+    const auto f = r.mode_frames.find(m);
+    share[m] = r.frames > 0 ? (f == r.mode_frames.end() ? 0.0 : f->second / static_cast<double>(r.frames)) : 0.0;
+    const auto t = r.render_ms.find(m);
+    p50[m] = t == r.render_ms.end() || t->second.empty() ? nlohmann::json(nullptr) : nlohmann::json(percentile(t->second, 0.50));
+    p99[m] = t == r.render_ms.end() || t->second.empty() ? nlohmann::json(nullptr) : nlohmann::json(percentile(t->second, 0.99));
+  }
+  j["mode_share"] = share;
   j["timing"] = {{"predict_ms_p50", percentile(r.predict_ms, 0.50)},
-                 {"predict_ms_p99", percentile(r.predict_ms, 0.99)}};
+                 {"predict_ms_p99", percentile(r.predict_ms, 0.99)},
+                 {"render_ms_p50", p50},
+                 {"render_ms_p99", p99}};
   j["counters"] = r.counters;
   // Null figures when the reconstruction is off or saw too little to score.
   const auto& rf = r.recon;

@@ -62,7 +62,16 @@ int main(int argc, char** argv) {
          print_config = true;
          return {};
        }},
-      {"save-frames", false, "write every displayed frame: ground truth | delayed | plane",
+      {"mode", true, "auto (the hierarchy chooses), plane, structure or model: the mode shown when it can render",
+       [&](const std::string& v) -> std::expected<void, std::string> {
+         if (v == "auto") o.forced_mode.reset();
+         else if (v == "plane") o.forced_mode = predict::Mode::Plane;
+         else if (v == "structure") o.forced_mode = predict::Mode::Structure;
+         else if (v == "model") o.forced_mode = predict::Mode::Model;
+         else return std::unexpected(fmt::format("'{}' is not auto, plane, structure or model", v));
+         return {};
+       }},
+      {"save-frames", false, "write every displayed frame: truth | delayed | plane over structure | model | shown",
        [&](const std::string&) -> std::expected<void, std::string> {
          o.save_frames = true;
          return {};
@@ -126,13 +135,17 @@ int main(int argc, char** argv) {
                                                            : std::string("n/a");
   };
   fmt::print("pd-sim: {} frames ({} moving) on {}\n", result->frames, result->moving_frames, result->renderer);
-  for (const auto& name : {"delayed", "plane"})
+  for (const auto& name : {"delayed", "plane", "structure", "model", "shown"})
     if (m.contains(name))
       fmt::print("  {:8} PSNR {} dB (moving {})  SSIM {} (moving {})\n", name, fig(m[name]["psnr_db"], "{:6.2f}"),
                  fig(m[name]["psnr_db_moving"], "{:6.2f}"), fig(m[name]["ssim"], "{:.3f}"),
                  fig(m[name]["ssim_moving"], "{:.3f}"));
   fmt::print("  predict p50 {} ms, p99 {} ms\n", fig(metrics["timing"]["predict_ms_p50"], "{:.2f}"),
              fig(metrics["timing"]["predict_ms_p99"], "{:.2f}"));
+  for (const auto& name : {"plane", "structure", "model"})
+    fmt::print("  {:9} shown {:5.1f}% of frames, render p50 {} ms, p99 {} ms\n", name,
+               100 * metrics["mode_share"][name].get<double>(), fig(metrics["timing"]["render_ms_p50"][name], "{:.1f}"),
+               fig(metrics["timing"]["render_ms_p99"][name], "{:.1f}"));
   const auto& rc = metrics["recon"];
   if (result->recon.enabled)
     fmt::print("  recon    ATE {} mm (kinematics {}), points {} (median error {} mm), {} keyframes, {} lost frames, "

@@ -19,6 +19,9 @@
 #include "console/sim/standard_motion.h"
 #include "core/geometry/arm_kinematics.h"
 #include "core/predict/image_quality.h"
+#include "core/predict/keyframe_ranking.h"
+#include "core/predict/mode_selector.h"
+#include "core/predict/model_renderer.h"
 #include "core/predict/predictor.h"
 #include "core/carve/map_follower.h"
 #include "core/recon/reconstruction.h"
@@ -38,14 +41,45 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-cv::Mat side_by_side(const cv::Mat& truth, const cv::Mat& delayed, const cv::Mat& plane) {
+// Ground truth | delayed | plane over structure | model | shown; a mode that could not
+// render this frame is a black tile.
+cv::Mat side_by_side(const cv::Mat& truth, const std::vector<std::pair<std::string, const cv::Mat*>>& views) {
+  std::vector<cv::Mat> tiles{truth.clone()};
+  std::vector<std::string> labels{"ground truth"};
+  for (const auto& [name, img] : views) {
+    tiles.push_back(img && !img->empty() ? img->clone() : cv::Mat::zeros(truth.size(), truth.type()));
+    labels.push_back(img && !img->empty() ? name : name + ": n/a");
+  }
+  while (tiles.size() % 3) tiles.push_back(cv::Mat::zeros(truth.size(), truth.type())), labels.emplace_back();
+  for (size_t i = 0; i < tiles.size(); ++i)
+    cv::putText(tiles[i], labels[i], {8, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {255, 255, 0}, 2);
+  std::vector<cv::Mat> rows;
+  for (size_t i = 0; i < tiles.size(); i += 3) {
+    cv::Mat row;
+    cv::hconcat(std::vector<cv::Mat>{tiles[i], tiles[i + 1], tiles[i + 2]}, row);
+    rows.push_back(row);
+  }
   cv::Mat out;
-  cv::hconcat(std::vector<cv::Mat>{truth, delayed, plane}, out);
-  const char* labels[] = {"ground truth", "delayed", "plane"};
-  for (int i = 0; i < 3; ++i)
-    cv::putText(out, labels[i], {i * truth.cols + 8, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {255, 255, 0}, 2);
+  cv::vconcat(rows, out);
   cv::cvtColor(out, out, cv::COLOR_RGB2BGR);
   return out;
+}
+
+// A mesh the carving had at some capture time, for the operator's views.
+struct TimedMesh {
+  TimePoint time;
+  std::shared_ptr<const carve::Mesh> mesh;
+};
+
+// The carved mesh in the renderer's layout.
+void to_render_mesh(const carve::Mesh& m, std::vector<Eigen::Vector3f>& v, std::vector<std::array<uint32_t, 3>>& t) {
+  v.clear();
+  for (const auto& p : m.vertices) v.push_back(p.cast<float>());
+  t = m.triangles;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
 
 void score(ModeScores& s, const cv::Mat& img, const cv::Mat& truth, bool moving) {
@@ -78,8 +112,8 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
     if (e.path().extension() == ".png" && e.path().filename().string().starts_with("frame_")) fs::remove(e.path(), ec);
 
   SimResult result;
-  result.modes["delayed"];   // the contract's modes exist even when no frame was scored
-  result.modes["plane"];
+  // The contract's modes exist even when no frame was scored.
+  for (const char* m : {"delayed", "plane", "structure", "model", "shown"}) result.modes[m];
   SimClock clock;
 
   // Rendering: one headless GL context for the mock camera and the ground truth.
@@ -133,14 +167,21 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   std::vector<geo::Vec3> recon_truth, recon_estimate, recon_kinematic;
   // The bench and the space the camera moves in; a point outside is refused by the carver.
   carve::MapFollower carving(carve::WorkingVolume{{-0.9, -0.8, -0.2}, {0.9, 0.8, 1.3}, 0.5});
-  auto follow_map = [&] {
+  // The meshes the carving had, by the capture time of the frame that produced them: the
+  // operator's views use only what was known when the newest frame it has was taken.
+  std::deque<TimedMesh> meshes;
+  uint64_t mesh_version = 0;
+  auto follow_map = [&](TimePoint captured) {
     auto events = reconstruction->events_since(carving.last_sequence());
     if (!events) return;   // the log is a million events long: not in a run like this
     const auto t0 = std::chrono::steady_clock::now();
     carving.apply(*events);
-    if (!events->empty())
-      result.recon.carve_ms.push_back(
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (!events->empty()) result.recon.carve_ms.push_back(ms_since(t0));
+    if (carving.carver().version() != mesh_version) {
+      mesh_version = carving.carver().version();
+      meshes.push_back({captured, std::make_shared<const carve::Mesh>(carving.carver().mesh())});
+      if (meshes.size() > 64) meshes.pop_front();
+    }
   };
   if (o.rig.recon_enabled) {
     recon::ReconConfig rc;
@@ -165,7 +206,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
       recon_truth.push_back(it->second.translation());
       recon_estimate.push_back(r.T_world_camera.translation());
       recon_kinematic.push_back(reported.translation());
-      follow_map();
+      follow_map(f.capture_time);
     });
   }
   // The bus traffic as candump -L would log it from a real interface, timed from the start.
@@ -207,7 +248,29 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   drivers::PhantomDriver master(bridge, clock, calibration);
 
   site::OperatorSite op(clock, master, link.operator_end(), teleop_config, home);
-  predict::Predictor predictor({o.rig.plane_depth_fraction_of_reach * kin.reach(), 16}, camera);
+  const double plane_depth = o.rig.plane_depth_fraction_of_reach * kin.reach();
+  predict::Predictor predictor({plane_depth, 16}, camera);
+  // Structure: the newest frame through the carved mesh (one texture slot, new every frame).
+  // Model: the closest keyframes on it. Both as the operator's GPU would draw them.
+  predict::ModelRenderConfig structure_config;
+  structure_config.texture_slots = 1;
+  auto structure_view = predict::ModelRenderer::create(camera, structure_config);
+  if (!structure_view) return std::unexpected("structure view: " + structure_view.error());
+  auto model_view = predict::ModelRenderer::create(camera);
+  if (!model_view) return std::unexpected("model view: " + model_view.error());
+  predict::ModeSelectorConfig selector_config;
+  selector_config.forced = o.forced_mode;
+  predict::ModeSelector selector(selector_config);
+  const carve::Mesh* uploaded = nullptr;
+  std::vector<Eigen::Vector3f> mesh_vertices;
+  std::vector<std::array<uint32_t, 3>> mesh_triangles;
+  std::vector<predict::ModelKeyframe> model_keyframes;   // the snapshot's, as the renderer takes them
+  uint64_t model_snapshot = UINT64_MAX;
+  // The poses frames arrived with, by capture time: the map's keyframes, refined by vision,
+  // differ from them by the camera's mounting error, which the model view must follow.
+  std::deque<std::pair<TimePoint, geo::Pose>> received;
+  geo::Pose T_link_map = geo::Pose::Identity();   // link pose -> map pose, in the camera frame
+  cv::Mat structure_rgb, model_rgb, covered;
 
 
   const Duration tick = std::chrono::milliseconds(1);
@@ -232,11 +295,102 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
     const auto& newest = op.newest_frame();
     if (!newest) continue;   // nothing has arrived yet: nothing to show or score
 
+    if (received.empty() || received.back().first < newest->capture_time) {
+      received.emplace_back(newest->capture_time, newest->T_world_camera);
+      if (received.size() > 4096) received.pop_front();
+    }
     const geo::Pose desired = op.desired();
     const auto t_start = std::chrono::steady_clock::now();
     const predict::Prediction pred = predictor.predict(*newest, desired);
-    result.predict_ms.push_back(
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count());
+    result.predict_ms.push_back(ms_since(t_start));
+    result.render_ms["plane"].push_back(result.predict_ms.back());
+
+    // What the model offered when the newest frame was taken.
+    predict::ModeOffer offer;
+    offer.plane = pred.mode == predict::Mode::Plane;
+    std::shared_ptr<const carve::Mesh> mesh;
+    for (auto it = meshes.rbegin(); it != meshes.rend() && !mesh; ++it)
+      if (it->time <= newest->capture_time) mesh = it->mesh;
+    structure_rgb.release();
+    model_rgb.release();
+    if (mesh && mesh->triangles.size() >= 1) {
+      offer.mesh_facets = mesh->triangles.size();
+      if (mesh.get() != uploaded) {
+        to_render_mesh(*mesh, mesh_vertices, mesh_triangles);
+        if (auto e = (*structure_view)->set_mesh(mesh_vertices, mesh_triangles); !e) return std::unexpected(e.error());
+        if (auto e = (*model_view)->set_mesh(mesh_vertices, mesh_triangles); !e) return std::unexpected(e.error());
+        uploaded = mesh.get();
+      }
+      // Pixels a view does not texture show the plane warp.
+      auto composite = [&](cv::Mat& view) {
+        cv::Mat filled = pred.rgb.clone();
+        view.copyTo(filled, covered);
+        view = filled;
+      };
+      auto t = std::chrono::steady_clock::now();
+      // Ids above the reconstruction's: the newest frame textures the views too.
+      const predict::ModelKeyframe newest_kf{0x80000000u | newest->sequence, newest->rgb, newest->intrinsics,
+                                             newest->T_world_camera};
+      auto st = (*structure_view)->render(desired, {&newest_kf}, structure_rgb, &covered);
+      if (!st) return std::unexpected("structure view: " + st.error());
+      offer.structure_coverage = st->coverage;
+      composite(structure_rgb);
+      result.render_ms["structure"].push_back(ms_since(t));
+
+      const auto snap = reconstruction->snapshot();
+      if (snap->version != model_snapshot) {
+        model_snapshot = snap->version;
+        model_keyframes.clear();
+        geo::Vec3 dt = geo::Vec3::Zero(), dr = geo::Vec3::Zero();
+        int n = 0;
+        for (const auto& k : snap->keyframes) {
+          model_keyframes.push_back({k.id(), k.image->rgb, k.image->camera, k.T_world_camera});
+          const auto it = std::lower_bound(received.begin(), received.end(), k.image->capture_time,
+                                           [](const auto& e, TimePoint t) { return e.first < t; });
+          if (it == received.end() || it->first != k.image->capture_time) continue;
+          const geo::Pose d = it->second.inverse() * k.T_world_camera;
+          dt += d.translation();
+          dr += geo::log_rotation(d.linear());
+          ++n;
+        }
+        // The mean offset (small: millimetres and tenths of a degree), once a few keyframes say.
+        if (n >= 3) {
+          T_link_map = geo::Pose::Identity();
+          T_link_map.linear() = geo::exp_rotation(dr / n);
+          T_link_map.translation() = dt / n;
+        }
+      }
+      // Only keyframes the operator had: taken no later than the newest frame.
+      std::vector<geo::Pose> poses;
+      std::vector<size_t> known;
+      for (size_t i = 0; i < model_keyframes.size(); ++i)
+        if (snap->keyframes[i].image->capture_time <= newest->capture_time) {
+          poses.push_back(model_keyframes[i].T_world_camera);
+          known.push_back(i);
+        }
+      // The newest frame is a candidate too, in the map's convention like the keyframes: it
+      // is often the closest of all, and then it dominates the blend.
+      predict::ModelKeyframe newest_in_map = newest_kf;
+      newest_in_map.T_world_camera = newest->T_world_camera * T_link_map;
+      poses.push_back(newest_in_map.T_world_camera);
+      std::vector<const predict::ModelKeyframe*> chosen;
+      for (size_t i : predict::closest_keyframes(desired * T_link_map, poses, static_cast<size_t>(o.model_keyframes), plane_depth))
+        chosen.push_back(i < known.size() ? &model_keyframes[known[i]] : &newest_in_map);
+      offer.keyframes_near = chosen.size() - std::count(chosen.begin(), chosen.end(), &newest_in_map);
+      if (!chosen.empty()) {
+        t = std::chrono::steady_clock::now();
+        auto mv = (*model_view)->render(desired * T_link_map, chosen, model_rgb, &covered);
+        if (!mv) return std::unexpected("model view: " + mv.error());
+        offer.model_coverage = mv->coverage;
+        composite(model_rgb);
+        result.render_ms["model"].push_back(ms_since(t));
+      }
+    }
+    const predict::Mode shown_mode = selector.choose(offer);
+    const cv::Mat& shown = shown_mode == predict::Mode::Model       ? model_rgb
+                           : shown_mode == predict::Mode::Structure ? structure_rgb
+                           : shown_mode == predict::Mode::Plane     ? pred.rgb
+                                                                    : newest->rgb;
 
     if (auto r = (*renderer)->render(desired, truth); !r) return std::unexpected("ground truth: " + r.error());
     const bool moving =
@@ -245,14 +399,22 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
     ++result.frames;
     if (moving) ++result.moving_frames;
     score(result.modes["delayed"], newest->rgb, truth, moving);
-    // The predictor's output is scored as "plane" (the richest mode so far); the frames where
-    // it fell back to the delayed image are counted, not hidden.
+    // The predictor's output is scored as "plane"; the frames where it fell back to the
+    // delayed image are counted, not hidden. Structure and model on the frames they rendered.
     score(result.modes["plane"], pred.rgb, truth, moving);
-    ++result.mode_frames[std::string(predict::mode_name(pred.mode))];
+    if (!structure_rgb.empty()) score(result.modes["structure"], structure_rgb, truth, moving);
+    if (!model_rgb.empty()) score(result.modes["model"], model_rgb, truth, moving);
+    score(result.modes["shown"], shown, truth, moving);
+    ++result.mode_frames[std::string(predict::mode_name(shown_mode))];
 
     if (o.save_frames || (o.preview_every > 0 && result.frames % o.preview_every == 1)) {
       const std::string path = (fs::path(o.out_dir) / "frames" / fmt::format("frame_{:05d}.png", result.frames)).string();
-      if (!cv::imwrite(path, side_by_side(truth, newest->rgb, pred.rgb)))
+      const std::string shown_label = fmt::format("shown: {}", predict::mode_name(shown_mode));
+      if (!cv::imwrite(path, side_by_side(truth, {{"delayed", &newest->rgb},
+                                                  {"plane", &pred.rgb},
+                                                  {"structure", &structure_rgb},
+                                                  {"model", &model_rgb},
+                                                  {shown_label, &shown}})))
         return std::unexpected(fmt::format("{}: could not write the PNG", path));
       result.saved_frames.push_back(path);
     }
@@ -276,7 +438,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
     rf.keyframes_skipped_busy = c.keyframes_skipped_busy;
     rf.global_adjustments = c.global_adjustments;
     for (const auto& s : reconstruction->mapping_stats()) rf.mapping_ms.push_back(s.ms);
-    follow_map();
+    follow_map(clock.now());
     const carve::Mesh mesh = carving.carver().mesh();
     rf.mesh_facets = mesh.triangles.size();
     rf.carve_refused = carving.counters().refused;

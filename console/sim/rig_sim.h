@@ -6,10 +6,12 @@
 #include <expected>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "console/sim/rig_config.h"
+#include "core/predict/predictor.h"
 
 namespace pd::sim {
 
@@ -26,6 +28,8 @@ struct SimOptions {
   int preview_every = 30;      // otherwise every Nth frame (0: none)
   bool can_log = false;        // every frame on the simulated CAN bus to OUT/can.log (candump -L)
   double display_hz = 30.0;
+  std::optional<predict::Mode> forced_mode;   // --mode: shown whenever it can render (default: the hierarchy chooses)
+  int model_keyframes = 4;     // the n closest keyframes the model view blends
   RigConfig rig;
 };
 
@@ -54,8 +58,11 @@ struct ReconFigures {
 struct SimResult {
   int frames = 0;
   int moving_frames = 0;
-  std::map<std::string, ModeScores> modes;   // "delayed", "plane"
-  std::map<std::string, int> mode_frames;    // frames each mode was used for
+  // "delayed", "plane", "structure", "model": each scored on the frames it could render;
+  // "shown": what the hierarchy chose to show.
+  std::map<std::string, ModeScores> modes;
+  std::map<std::string, int> mode_frames;    // frames each mode was shown for
+  std::map<std::string, std::vector<double>> render_ms;   // per mode, wall time per frame
   std::vector<double> predict_ms;
   std::map<std::string, double> counters;    // driver, link and site counters, for the record
   std::string renderer;

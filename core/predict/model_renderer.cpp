@@ -26,24 +26,30 @@ const char* kDepthFs = R"(#version 300 es
 precision mediump float;
 void main() {})";
 
+// Each keyframe's camera coordinates are affine in the world position, so they are
+// computed per vertex and interpolated exactly, not multiplied out per fragment.
 const char* kModelVs = R"(#version 300 es
 layout(location = 0) in vec3 position;
 uniform mat4 view_projection;
+uniform mat4 world_to_camera[8];   // x right, y down, z forward
 out vec3 v_world;
+out vec3 v_camera[8];
 void main() {
   v_world = position;
+  for (int k = 0; k < 8; ++k) v_camera[k] = (world_to_camera[k] * vec4(position, 1.0)).xyz;
   gl_Position = view_projection * vec4(position, 1.0);
 })";
 
-// Per fragment and keyframe: into the keyframe's camera, through its depth pre-pass, through
-// its lens to a raw pixel, weighted; the weighted mean of the texels.
+// Per fragment and keyframe: through its depth pre-pass (a pinhole image over `bounds` of
+// undistorted coordinates), through its lens to a raw pixel, weighted; the weighted mean of
+// the texels.
 const char* kModelFs = R"(#version 300 es
 precision highp float;
 precision highp sampler2DArray;
 in vec3 v_world;
+in vec3 v_camera[8];
 uniform int n_keyframes;
-uniform mat4 world_to_camera[8];   // x right, y down, z forward
-uniform mat4 depth_vp[8];
+uniform vec4 bounds[8];            // xmin, xmax, ymin, ymax of the depth pre-pass
 uniform vec4 focal[8];             // fx, fy, cx, cy
 uniform vec4 radial[8];            // k1, k2, k3, layer
 uniform vec4 tangential[8];        // p1, p2, width, height
@@ -63,15 +69,14 @@ void main() {
   float wsum = 0.0;
   for (int k = 0; k < 8; ++k) {
     if (k >= n_keyframes) break;
-    vec4 c = world_to_camera[k] * vec4(v_world, 1.0);
+    vec3 c = v_camera[k];
     if (c.z <= near_m) continue;
     float layer = radial[k].w;
-    vec4 s = depth_vp[k] * vec4(v_world, 1.0);
-    vec3 sn = s.xyz / s.w;
-    if (abs(sn.x) > 1.0 || abs(sn.y) > 1.0) continue;
-    float seen = eye_depth(texture(depths, vec3(sn.xy * 0.5 + 0.5, layer)).r);
-    if (visibility && c.z > seen * 1.01 + 0.003) continue;   // something nearer hid it from this keyframe
     vec2 xu = c.xy / c.z;
+    vec4 b = bounds[k];
+    vec2 st = vec2((xu.x - b.x) / (b.y - b.x), (b.w - xu.y) / (b.w - b.z));
+    if (st.x < 0.0 || st.x > 1.0 || st.y < 0.0 || st.y > 1.0) continue;
+    if (visibility && c.z > eye_depth(texture(depths, vec3(st, layer)).r) * 1.01 + 0.003) continue;   // hidden from it
     float r2 = dot(xu, xu);
     float p1 = tangential[k].x, p2 = tangential[k].y;
     float rad = 1.0 + r2 * (radial[k].x + r2 * (radial[k].y + r2 * radial[k].z));
@@ -83,9 +88,10 @@ void main() {
     if (border < 0.0) continue;
     vec3 to_kf = centre[k] - v_world;
     float dist_kf = length(to_kf);
-    float angle = acos(clamp(dot(to_eye, to_kf / dist_kf), -1.0, 1.0));
-    float w = smoothstep(0.0, border_px, border) *
-              (exp(-0.5 * angle * angle / (angle_sigma * angle_sigma)) * min(1.0, dist_eye / dist_kf) + 1e-4);
+    // 1 - cos(angle) is angle^2 / 2 for the small angles that matter: no acos per texel.
+    float one_minus_cos = 1.0 - dot(to_eye, to_kf / dist_kf);
+    float w = min(border / border_px, 1.0) *
+              (exp(-one_minus_cos / (angle_sigma * angle_sigma)) * min(1.0, dist_eye / dist_kf) + 1e-4);
     sum += w * texture(images, vec3((px + 0.5) / size, layer)).rgb;
     wsum += w;
   }
@@ -140,7 +146,7 @@ struct ModelRenderer::Impl {
     int levels = 1;
     while ((std::max(image_w, image_h) >> levels) > 0) ++levels;
     glTexStorage3D(GL_TEXTURE_2D_ARRAY, levels, GL_RGB8, image_w, image_h, n);
-    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
@@ -323,15 +329,15 @@ std::expected<ModelRenderStats, std::string> ModelRenderer::render(const geo::Po
   glUseProgram(p);
   const Eigen::Matrix4f vp = render::view_projection(T_world_desired, m.lens->frame(), m.config.near_m, m.config.far_m);
   glUniformMatrix4fv(m.model_program.uniform("view_projection"), 1, GL_FALSE, vp.data());
-  std::vector<float> w2c(16 * kMaxBlend), dvp(16 * kMaxBlend), focal(4 * kMaxBlend), radial(4 * kMaxBlend),
+  std::vector<float> w2c(16 * kMaxBlend), bounds(4 * kMaxBlend), focal(4 * kMaxBlend), radial(4 * kMaxBlend),
       tangential(4 * kMaxBlend), centre(3 * kMaxBlend);
   for (size_t i = 0; i < n; ++i) {
     const ModelKeyframe& k = *keyframes[i];
     const auto& s = m.slots[static_cast<size_t>(layer[i])];
     const Eigen::Matrix4f a = world_to_camera(k.T_world_camera);
-    const Eigen::Matrix4f b = render::view_projection(s.pose, s.frame, m.config.near_m, m.config.far_m);
     std::copy_n(a.data(), 16, &w2c[16 * i]);
-    std::copy_n(b.data(), 16, &dvp[16 * i]);
+    const float b[4] = {float(s.frame.xmin), float(s.frame.xmax), float(s.frame.ymin), float(s.frame.ymax)};
+    std::copy_n(b, 4, &bounds[4 * i]);
     const auto& c = k.intrinsics;
     const float f[4] = {float(c.fx), float(c.fy), float(c.cx), float(c.cy)};
     const float r[4] = {float(c.k1), float(c.k2), float(c.k3), float(layer[i])};
@@ -343,7 +349,7 @@ std::expected<ModelRenderStats, std::string> ModelRenderer::render(const geo::Po
   }
   glUniform1i(m.model_program.uniform("n_keyframes"), static_cast<GLint>(n));
   glUniformMatrix4fv(m.model_program.uniform("world_to_camera"), kMaxBlend, GL_FALSE, w2c.data());
-  glUniformMatrix4fv(m.model_program.uniform("depth_vp"), kMaxBlend, GL_FALSE, dvp.data());
+  glUniform4fv(m.model_program.uniform("bounds"), kMaxBlend, bounds.data());
   glUniform4fv(m.model_program.uniform("focal"), kMaxBlend, focal.data());
   glUniform4fv(m.model_program.uniform("radial"), kMaxBlend, radial.data());
   glUniform4fv(m.model_program.uniform("tangential"), kMaxBlend, tangential.data());

@@ -37,7 +37,7 @@ struct ModelKeyframe {
 struct ModelRenderConfig {
   int texture_slots = 8;              // keyframe images held in texture memory, and blended at most per view
   int shadow_size = 512;              // each keyframe's depth pre-pass, pixels square
-  double angle_sigma_rad = 0.15;      // blend weight falls off with the angle between rays
+  double angle_sigma_rad = 0.05;      // blend weight falls off with the angle between rays
   double border_px = 12.0;            // and towards a keyframe's image border
   double near_m = 0.02, far_m = 5.0;
   bool visibility = true;             // the depth pre-pass test (off only to measure what it is worth)

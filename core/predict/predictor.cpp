@@ -8,6 +8,8 @@ std::string_view mode_name(Mode m) {
   switch (m) {
     case Mode::Delayed: return "delayed";
     case Mode::Plane: return "plane";
+    case Mode::Structure: return "structure";
+    case Mode::Model: return "model";
   }
   return "unknown";
 }

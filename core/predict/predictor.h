@@ -24,7 +24,7 @@ struct ReceivedFrame {
   uint32_t sequence = 0;
 };
 
-enum class Mode { Delayed, Plane };
+enum class Mode { Delayed, Plane, Structure, Model };
 std::string_view mode_name(Mode m);
 
 struct Prediction {

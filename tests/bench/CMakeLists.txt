@@ -21,3 +21,6 @@ target_link_libraries(camera_decode_bench PRIVATE pd_drivers pd_opencv benchmark
 
 add_executable(recon_bench recon_bench.cpp)
 target_link_libraries(recon_bench PRIVATE pd_test_motion_camera benchmark::benchmark)
+
+add_executable(model_render_bench model_render_bench.cpp)
+target_link_libraries(model_render_bench PRIVATE pd_predict pd_mocks)

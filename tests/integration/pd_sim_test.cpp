@@ -17,7 +17,7 @@ std::string temp_dir(const std::string& name) {
   return p.string();
 }
 
-TEST(PdSim, PlaneWarpBeatsDelayedVideoByTwoDecibelsWhileMoving) {
+TEST(PdSim, EachModeUpTheHierarchyBeatsTheOneBelowWhileMoving) {
   SimOptions o;
   o.duration_s = 10.0;
   o.delay_s = 0.3;
@@ -32,7 +32,20 @@ TEST(PdSim, PlaneWarpBeatsDelayedVideoByTwoDecibelsWhileMoving) {
   const double plane = mean(r->modes.at("plane").psnr_moving);
   EXPECT_GE(plane, delayed + 2.0) << "plane " << plane << " dB, delayed " << delayed << " dB";
   EXPECT_GT(mean(r->modes.at("plane").ssim_moving), mean(r->modes.at("delayed").ssim_moving));
-  EXPECT_EQ(r->mode_frames.at("plane"), r->frames);
+  // The hierarchy: plane from the first frame, then up as the model grows. Structure and
+  // model are scored on the frames they rendered (from about a third into the run).
+  int shown = 0;
+  for (const auto& [mode, n] : r->mode_frames) shown += n;
+  EXPECT_EQ(shown, r->frames);
+  EXPECT_GT(r->mode_frames["plane"], 0);
+  EXPECT_GT(r->mode_frames["model"] + r->mode_frames["structure"], r->frames / 3);
+  const double structure = mean(r->modes.at("structure").psnr_moving);
+  const double model = mean(r->modes.at("model").psnr_moving);
+  EXPECT_GE(model, plane + 2.0) << "model " << model << " dB, plane " << plane << " dB";
+  EXPECT_GE(model, delayed + 6.0) << "model " << model << " dB, delayed " << delayed << " dB";
+  EXPECT_GE(structure, plane + 2.0) << "structure " << structure << " dB, plane " << plane << " dB";
+  EXPECT_GT(mean(r->modes.at("model").ssim_moving), mean(r->modes.at("plane").ssim_moving));
+  EXPECT_GE(mean(r->modes.at("shown").psnr_moving), plane + 2.0);
   // The rig ran clean: every cycle got its replies, every report arrived, nothing was lost.
   EXPECT_EQ(r->counters.at("arm.missing_replies"), 0);
   EXPECT_EQ(r->counters.at("arm.bad_frames"), 0);
@@ -71,11 +84,16 @@ TEST(PdSim, SameSeedSameFiguresAndTheMetricsContract) {
   auto b = run_simulation(o);
   ASSERT_TRUE(a && b);
   const auto ja = metrics_json(o, *a), jb = metrics_json(o, *b);
-  EXPECT_EQ(ja["modes"], jb["modes"]);
+  // Delayed and plane depend on the seed alone; structure and model also on what the
+  // mapping thread had finished by each frame, which the scheduler decides.
+  EXPECT_EQ(ja["modes"]["delayed"], jb["modes"]["delayed"]);
+  EXPECT_EQ(ja["modes"]["plane"], jb["modes"]["plane"]);
   EXPECT_EQ(ja["frames"], jb["frames"]);
   for (const char* key : {"duration_s", "delay_s", "frames", "modes", "timing"}) EXPECT_TRUE(ja.contains(key)) << key;
-  for (const char* mode : {"delayed", "plane"})
+  for (const char* mode : {"delayed", "plane", "structure", "model", "shown"})
     for (const char* k : {"psnr_db", "ssim", "psnr_db_moving", "ssim_moving"}) EXPECT_TRUE(ja["modes"][mode].contains(k));
+  for (const char* k : {"render_ms_p50", "render_ms_p99"})
+    for (const char* mode : {"plane", "structure", "model"}) EXPECT_TRUE(ja["timing"][k].contains(mode)) << k << mode;
   EXPECT_TRUE(ja["timing"].contains("predict_ms_p50"));
   EXPECT_TRUE(ja["timing"].contains("predict_ms_p99"));
   for (const char* k : {"ate_cm", "point_err_cm", "points", "keyframes", "tracking_ms_p50", "tracking_ms_p99", "lost_frames"})
@@ -85,7 +103,7 @@ TEST(PdSim, SameSeedSameFiguresAndTheMetricsContract) {
   const std::string path = o.out_dir + "/metrics.json";
   ASSERT_TRUE(write_metrics(path, ja));
   std::ifstream in(path);
-  EXPECT_EQ(nlohmann::json::parse(in)["modes"], ja["modes"]);
+  EXPECT_EQ(nlohmann::json::parse(in)["modes"]["plane"], ja["modes"]["plane"]);
   std::filesystem::remove_all(o.out_dir);
 }
 

@@ -54,6 +54,12 @@ target_link_libraries(pd_site PUBLIC pd_teleop pd_link pd_predict pd_drivers)
 # bundle_adjustment.cpp (its headers are heavy).
 find_package(Ceres REQUIRED)
 find_package(ZLIB REQUIRED)
+# Files that survive a crash: checked, durable files and the keyframe store's tiers.
+add_library(pd_store STATIC
+  store/checked_file.cpp
+  store/keyframe_store.cpp)
+target_link_libraries(pd_store PUBLIC pd_geometry pd_drivers pd_opencv fmt::fmt PRIVATE ZLIB::ZLIB)
+
 add_library(pd_recon STATIC
   recon/features.cpp
   recon/triangulation.cpp
@@ -66,7 +72,7 @@ add_library(pd_recon STATIC
   recon/mapper.cpp
   recon/reconstruction.cpp)
 target_link_libraries(pd_recon PUBLIC pd_geometry pd_drivers pd_opencv opencv_features2d opencv_calib3d fmt::fmt
-  PRIVATE Ceres::ceres ZLIB::ZLIB)
+  PRIVATE pd_store Ceres::ceres)
 
 # The carving that follows the reconstruction's events.
 add_library(pd_carve_follower STATIC carve/map_follower.cpp)

@@ -55,6 +55,12 @@ pd_test(calibration_test unit/calibration_test.cpp)
 set(PD_TEST_LIBS pd_master_config pd_mocks)
 pd_test(master_config_test unit/master_config_test.cpp)
 
+set(PD_TEST_LIBS pd_store)
+pd_test(keyframe_store_test unit/keyframe_store_test.cpp)
+add_executable(keyframe_store_writer support/keyframe_store_writer.cpp)
+target_link_libraries(keyframe_store_writer PRIVATE pd_store)
+add_dependencies(keyframe_store_test keyframe_store_writer)
+
 set(PD_TEST_LIBS pd_sim)
 pd_test(pd_sim_test integration/pd_sim_test.cpp unit/rig_config_test.cpp)
 

@@ -115,12 +115,11 @@ struct ModelRenderer::Impl {
   struct Slot {
     bool used = false;
     uint32_t id = 0;
-    uint64_t last_used = 0, depth_mesh_version = 0;
+    uint64_t depth_mesh_version = 0;
     geo::Pose pose = geo::Pose::Identity();
     render::PinholeFrame frame;
   };
   std::vector<Slot> slots;
-  uint64_t clock = 0;
   std::vector<uint8_t> readback;
 
   Impl(ModelRenderConfig c, std::unique_ptr<render::LensPass> l, render::OffscreenTarget p, render::GlProgram d,
@@ -162,9 +161,10 @@ struct ModelRenderer::Impl {
     return render::check_gl("model texture memory");
   }
 
-  // The slot holding keyframe k, uploading it into the least recently used slot that this
-  // view does not need when it is not resident.
-  std::expected<int, std::string> slot_for(const ModelKeyframe& k, const std::vector<bool>& needed, int& uploads) {
+  // The slot holding keyframe k; one not resident is uploaded into a free slot, else into
+  // the slot of the keyframe farthest from this view that the view does not need.
+  std::expected<int, std::string> slot_for(const ModelKeyframe& k, const std::vector<bool>& needed,
+                                           const geo::Pose& view, int& uploads) {
     for (size_t i = 0; i < slots.size(); ++i)
       if (slots[i].used && slots[i].id == k.id) {
         // The same id with a refined pose: its depth pre-pass is stale.
@@ -174,12 +174,18 @@ struct ModelRenderer::Impl {
         }
         return static_cast<int>(i);
       }
+    // Centre distance plus 0.3 m per radian of viewing direction, as in main memory.
+    auto farness = [&](const Slot& s) {
+      return (s.pose.translation() - view.translation()).norm() + 0.3 * geo::rotation_angle(s.pose.linear(), view.linear());
+    };
     int best = -1;
     for (size_t i = 0; i < slots.size(); ++i) {
       if (needed[i]) continue;
-      if (best < 0 || !slots[i].used || (slots[best].used && slots[i].last_used < slots[best].last_used))
+      if (!slots[i].used) {
         best = static_cast<int>(i);
-      if (!slots[i].used) break;
+        break;
+      }
+      if (best < 0 || farness(slots[i]) > farness(slots[static_cast<size_t>(best)])) best = static_cast<int>(i);
     }
     if (best < 0) return std::unexpected(std::string("no texture slot free"));
     const cv::Mat rgb = k.rgb.isContinuous() ? k.rgb : k.rgb.clone();
@@ -187,7 +193,7 @@ struct ModelRenderer::Impl {
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, best, image_w, image_h, 1, GL_RGB, GL_UNSIGNED_BYTE, rgb.data);
     Slot& s = slots[static_cast<size_t>(best)];
-    s = Slot{true, k.id, 0, 0, k.T_world_camera, render::PinholeFrame::covering(k.intrinsics)};
+    s = Slot{true, k.id, 0, k.T_world_camera, render::PinholeFrame::covering(k.intrinsics)};
     ++uploads;
     return best;
   }
@@ -300,11 +306,10 @@ std::expected<ModelRenderStats, std::string> ModelRenderer::render(const geo::Po
   bool uploaded = false;
   for (size_t i = 0; i < n; ++i) {
     const int before = stats.uploads;
-    auto s = m.slot_for(*keyframes[i], needed, stats.uploads);
+    auto s = m.slot_for(*keyframes[i], needed, T_world_desired, stats.uploads);
     if (!s) return std::unexpected(fmt::format("model view: keyframe {}: {}", keyframes[i]->id, s.error()));
     layer[i] = *s;
     needed[static_cast<size_t>(*s)] = true;
-    m.slots[static_cast<size_t>(*s)].last_used = ++m.clock;
     uploaded = uploaded || stats.uploads > before;
   }
   if (uploaded) {

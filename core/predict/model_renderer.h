@@ -9,7 +9,7 @@
 //   angle between the desired and the keyframe's ray, the keyframe's sampling resolution,
 //   and the distance to its image border.
 // - Keyframe images live in a fixed number of texture slots (texture memory's quota): one
-//   missing from the slots is uploaded into the least recently used one not needed now.
+//   missing from the slots replaces the keyframe farthest from the view that it does not need.
 // The output is what the display camera would capture (its own lens applied), with a
 // coverage mask of the pixels some keyframe textured. Needs a current GL context.
 #include <array>

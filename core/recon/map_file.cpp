@@ -1,30 +1,23 @@
 #include "core/recon/map_file.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-#include <zlib.h>
-
-#include <bit>
-#include <cerrno>
 #include <cstring>
-#include <filesystem>
 #include <set>
 #include <tuple>
-#include <fstream>
 #include <unordered_set>
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/store/binary_codec.h"
+#include "core/store/checked_file.h"
+
 namespace pd::recon {
 namespace {
 
-// Numbers are written as the machine holds them; every machine this runs on is little-endian.
-static_assert(std::endian::native == std::endian::little, "the map format is little-endian");
-
-constexpr char kMagic[8] = {'P', 'D', 'M', 'A', 'P', '\r', '\n', '\x1a'};
-constexpr size_t kHeader = 8 + 4 + 8 + 4;
+using store::Reader;
+using store::Writer;
+constexpr store::Magic kMagic = {'P', 'D', 'M', 'A', 'P', '\r', '\n', '\x1a'};
 constexpr int kMaxImageSide = 8192;
 constexpr size_t kFeatureBytes = 2 * 8 + 2 * 8 + 32 + 4 + 4;
 
@@ -44,82 +37,13 @@ std::optional<PngHeader> png_header(const std::vector<uint8_t>& b) {
   return PngHeader{be32(16), be32(20), b[24], b[25]};
 }
 
-class Writer {
- public:
-  template <typename T>
-  void put(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    const auto* p = reinterpret_cast<const uint8_t*>(&v);
-    bytes.insert(bytes.end(), p, p + sizeof(T));
-  }
-  void put_bytes(const uint8_t* p, size_t n) {
-    put(static_cast<uint64_t>(n));
-    bytes.insert(bytes.end(), p, p + n);
-  }
-  void put_pose(const geo::Pose& T) {
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c) put(T.matrix()(r, c));
-  }
-  std::vector<uint8_t> bytes;
-};
-
-class Reader {
- public:
-  Reader(const std::vector<uint8_t>& b, size_t at) : b_(b), at_(at) {}
-  template <typename T>
-  std::expected<T, std::string> get(const char* what) {
-    if (b_.size() - at_ < sizeof(T))
-      return std::unexpected(fmt::format("truncated at byte {} (reading {})", at_, what));
-    T v;
-    std::memcpy(&v, b_.data() + at_, sizeof(T));
-    at_ += sizeof(T);
-    return v;
-  }
-  std::expected<std::vector<uint8_t>, std::string> get_bytes(const char* what) {
-    auto n = get<uint64_t>(what);
-    if (!n) return std::unexpected(n.error());
-    if (*n > b_.size() - at_) return std::unexpected(fmt::format("byte {}: {} of {} bytes runs past the end", at_, what, *n));
-    std::vector<uint8_t> out(b_.begin() + static_cast<long>(at_), b_.begin() + static_cast<long>(at_ + *n));
-    at_ += *n;
-    return out;
-  }
-  std::expected<geo::Pose, std::string> get_pose(const char* what) {
-    geo::Pose T = geo::Pose::Identity();
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c) {
-        auto v = get<double>(what);
-        if (!v) return std::unexpected(v.error());
-        if (!std::isfinite(*v)) return std::unexpected(fmt::format("byte {}: {} is not finite", at_ - 8, what));
-        T.matrix()(r, c) = *v;
-      }
-    const geo::Mat3 R = T.linear();
-    if ((R * R.transpose() - geo::Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0)
-      return std::unexpected(fmt::format("byte {}: {} is not a rotation", at_, what));
-    return T;
-  }
-  // A count that must fit in what is left, `min_each` bytes per item.
-  std::expected<uint32_t, std::string> get_count(const char* what, size_t min_each) {
-    auto n = get<uint32_t>(what);
-    if (!n) return std::unexpected(n.error());
-    if (static_cast<uint64_t>(*n) * min_each > b_.size() - at_)
-      return std::unexpected(fmt::format("byte {}: {} {} cannot fit in the {} bytes left", at_ - 4, *n, what, b_.size() - at_));
-    return *n;
-  }
-  size_t at() const { return at_; }
-  bool done() const { return at_ == b_.size(); }
-
- private:
-  const std::vector<uint8_t>& b_;
-  size_t at_;
-};
-
 #define PD_TRY(var, expr)                                              \
   auto var##_r = (expr);                                               \
   if (!var##_r) return std::unexpected(where + var##_r.error());       \
   auto var = *var##_r
 
 std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const std::string& where) {
-  Reader r(bytes, kHeader);
+  Reader r(bytes, 0);
   PD_TRY(sequence, r.get<uint64_t>("the event sequence"));
   PD_TRY(nk, r.get_count("keyframes", 8));
   std::vector<Keyframe> keyframes;
@@ -247,7 +171,6 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
 
 std::expected<void, std::string> write_map(const Map& map, const std::string& path) {
   Writer w;
-  w.bytes.resize(kHeader);
   w.put(map.last_sequence());
   w.put(static_cast<uint32_t>(map.keyframes().size()));
   for (const auto& kf : map.keyframes()) {
@@ -295,75 +218,13 @@ std::expected<void, std::string> write_map(const Map& map, const std::string& pa
       w.put(static_cast<int32_t>(o.feature));
     }
   }
-  const uint64_t payload = w.bytes.size() - kHeader;
-  const uint32_t crc = static_cast<uint32_t>(crc32_z(0L, w.bytes.data() + kHeader, payload));
-  std::memcpy(w.bytes.data(), kMagic, 8);
-  std::memcpy(w.bytes.data() + 8, &kMapFormatVersion, 4);
-  std::memcpy(w.bytes.data() + 12, &payload, 8);
-  std::memcpy(w.bytes.data() + 20, &crc, 4);
-
-  const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return std::unexpected(fmt::format("{}: cannot create: {}", tmp, std::strerror(errno)));
-  size_t done = 0;
-  while (done < w.bytes.size()) {
-    const ssize_t n = ::write(fd, w.bytes.data() + done, w.bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const int e = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      return std::unexpected(fmt::format("{}: write failed: {}", tmp, std::strerror(e)));
-    }
-    done += static_cast<size_t>(n);
-  }
-  const bool synced = ::fsync(fd) == 0;
-  const int sync_errno = errno;
-  if (::close(fd) != 0 || !synced) {
-    ::unlink(tmp.c_str());
-    return std::unexpected(fmt::format("{}: fsync or close failed: {}", tmp, std::strerror(synced ? errno : sync_errno)));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    ::unlink(tmp.c_str());
-    return std::unexpected(fmt::format("{}: rename failed: {}", path, std::strerror(errno)));
-  }
-  // The rename itself is durable only once the folder is.
-  const std::string dir = std::filesystem::path(path).parent_path().empty() ? std::string(".")
-                                                                             : std::filesystem::path(path).parent_path().string();
-  if (const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dfd >= 0) {
-    const bool ok = ::fsync(dfd) == 0;
-    ::close(dfd);
-    if (!ok) return std::unexpected(fmt::format("{}: fsync of the folder failed: {}", dir, std::strerror(errno)));
-  }
-  return {};
+  return store::write_checked_file(path, kMagic, kMapFormatVersion, w.bytes);
 }
 
 std::expected<Map, std::string> read_map(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::unexpected(fmt::format("{}: cannot open", path));
-  const std::string where = path + ": ";
-  // The header first: a file that is not a map (or not this version) is not read whole.
-  std::vector<uint8_t> bytes(kHeader);
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), kHeader) || std::memcmp(bytes.data(), kMagic, 8) != 0)
-    return std::unexpected(where + "not a PD map file (bad magic)");
-  uint32_t version = 0, crc = 0;
-  uint64_t payload = 0;
-  std::memcpy(&version, bytes.data() + 8, 4);
-  std::memcpy(&payload, bytes.data() + 12, 8);
-  std::memcpy(&crc, bytes.data() + 20, 4);
-  if (version != kMapFormatVersion)
-    return std::unexpected(fmt::format("{}format version {}; this build reads version {}", where, version, kMapFormatVersion));
-  std::error_code ec;
-  const uint64_t size = std::filesystem::file_size(path, ec);
-  if (ec || size - kHeader != payload)
-    return std::unexpected(fmt::format("{}truncated: the header promises {} bytes of map, the file has {}", where, payload,
-                                       ec ? 0 : size - kHeader));
-  bytes.resize(kHeader + payload);
-  if (!in.read(reinterpret_cast<char*>(bytes.data() + kHeader), static_cast<std::streamsize>(payload)))
-    return std::unexpected(fmt::format("{}read failed", where));
-  const uint32_t actual = static_cast<uint32_t>(crc32_z(0L, bytes.data() + kHeader, payload));
-  if (actual != crc) return std::unexpected(fmt::format("{}corrupt: CRC-32 {:08x}, the header says {:08x}", where, actual, crc));
-  return parse(bytes, where);
+  const auto bytes = store::read_checked_file(path, kMagic, kMapFormatVersion, "PD map");
+  if (!bytes) return std::unexpected(bytes.error());
+  return parse(*bytes, path + ": ");
 }
 
 }  // namespace pd::recon

@@ -1,7 +1,7 @@
 // Model-based PD's frame rate: the bench mesh (about 5k facets) textured from 8 keyframes
 // into a 640x480 view through the lens, read back to main memory, on whatever EGL gives
 // (llvmpipe here). Keyframes resident (the steady state), and a new keyframe every frame
-// (an upload and a depth pre-pass each).
+// (an upload and a depth pre-pass each); and the structure warp, the newest frame alone.
 //   build/bin/model_render_bench [--frames N]
 #include <algorithm>
 #include <chrono>
@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
     if (!s) return fmt::print(stderr, "{}\n", s.error()), 1;
     changing.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
   }
-  for (size_t n : {1u, 2u, 4u}) {
+  for (size_t n : {0u, 1u, 2u, 4u}) {
     std::vector<const predict::ModelKeyframe*> some(eight.begin(), eight.begin() + static_cast<long>(n));
     std::vector<double> ms;
     for (int f = 0; f < std::max(10, frames / 4); ++f) {
@@ -98,6 +98,22 @@ int main(int argc, char** argv) {
     }
     fmt::print("  {} keyframe(s) resident: median {:.2f} ms\n", n, median(ms));
   }
+  // Structure warp: the newest frame (new every frame: an upload and a depth pre-pass) through the mesh.
+  predict::ModelRenderConfig one;
+  one.texture_slots = 1;
+  auto structure = predict::ModelRenderer::create(camera, one);
+  if (!structure) return fmt::print(stderr, "{}\n", structure.error()), 1;
+  if (auto e = (*structure)->set_mesh(mesh.vertices, mesh.triangles); !e) return 1;
+  std::vector<double> structure_ms;
+  for (int f = 0; f < frames; ++f) {
+    predict::ModelKeyframe newest = kfs[static_cast<size_t>(f % 16)];
+    newest.id = 1000 + static_cast<uint32_t>(f);
+    const auto t = Clock::now();
+    if (auto s = (*structure)->render(pose_at(f * 0.5 * kDeg, 0.04), {&newest}, view); !s) return 1;
+    structure_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+  }
+  fmt::print("structure warp (newest frame through the mesh), 640x480: median {:.2f} ms ({:.0f} fps), p99 {:.2f} ms\n",
+             median(structure_ms), 1000.0 / median(structure_ms), p99(structure_ms));
   fmt::print("model-based view, 640x480, 8 keyframes, {} facets, on {} ({})\n", mesh.triangles.size(),
              (*gl)->renderer(), (*gl)->platform());
   fmt::print("  keyframes resident: median {:.2f} ms ({:.0f} fps), p99 {:.2f} ms, coverage {:.0f}%\n", median(resident),

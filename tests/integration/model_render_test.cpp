@@ -156,26 +156,27 @@ TEST_F(ModelRenderTest, SurfacesHiddenFromAKeyframeAreNotTexturedFromIt) {
   EXPECT_GT(with.psnr, without.psnr + 1.0) << with.psnr << " dB with the depth test, " << without.psnr << " without";
 }
 
-TEST_F(ModelRenderTest, TextureMemoryEvictsTheLeastRecentlyUsedAndRefusesMisfits) {
+TEST_F(ModelRenderTest, TextureMemoryEvictsTheKeyframeFarthestFromTheViewAndRefusesMisfits) {
   ModelRenderConfig config;
   config.texture_slots = 2;
   auto renderer = ModelRenderer::create(camera_, config);
   ASSERT_TRUE(renderer) << renderer.error();
   const auto mesh = scene_->surface_mesh(0.1);
   ASSERT_TRUE((*renderer)->set_mesh(mesh.vertices, mesh.triangles));
-  const geo::Pose desired = looking_down_from({0, -0.1, 0.6}, {0, 0, 0});
   const ModelKeyframe a = keyframe(1, looking_down_from({0.05, -0.1, 0.6}, {0, 0, 0}));
-  const ModelKeyframe b = keyframe(2, looking_down_from({-0.05, -0.1, 0.6}, {0, 0, 0}));
-  const ModelKeyframe c = keyframe(3, looking_down_from({0.0, -0.15, 0.6}, {0, 0, 0}));
+  const ModelKeyframe b = keyframe(2, looking_down_from({-0.15, -0.1, 0.6}, {0, 0, 0}));
+  const ModelKeyframe c = keyframe(3, looking_down_from({0.08, -0.12, 0.6}, {0, 0, 0}));
   cv::Mat view;
-  ASSERT_TRUE((*renderer)->render(desired, {&a, &b}, view));
-  ASSERT_TRUE((*renderer)->render(desired, {&b}, view));   // a is now the least recently used
-  auto s = (*renderer)->render(desired, {&c, &b}, view);
+  ASSERT_TRUE((*renderer)->render(looking_down_from({0, -0.1, 0.6}, {0, 0, 0}), {&a}, view));
+  ASSERT_TRUE((*renderer)->render(looking_down_from({0, -0.1, 0.6}, {0, 0, 0}), {&b}, view));
+  // Near a and c: b goes, though a was used longer ago.
+  auto s = (*renderer)->render(looking_down_from({0.07, -0.1, 0.6}, {0, 0, 0}), {&c}, view);
   ASSERT_TRUE(s) << s.error();
   EXPECT_EQ(s->uploads, 1);
   auto resident = (*renderer)->resident();
   std::sort(resident.begin(), resident.end());
-  EXPECT_EQ(resident, (std::vector<uint32_t>{2, 3}));
+  EXPECT_EQ(resident, (std::vector<uint32_t>{1, 3}));
+  const geo::Pose desired = looking_down_from({0, -0.1, 0.6}, {0, 0, 0});
   ModelKeyframe small = c;
   small.id = 4;
   small.intrinsics = camera_.scaled_to(320, 240);

@@ -65,10 +65,12 @@ cv::Mat side_by_side(const cv::Mat& truth, const std::vector<std::pair<std::stri
   return out;
 }
 
-// A mesh the carving had at some capture time, for the operator's views.
-struct TimedMesh {
+// The model as it stood once the frame captured at `time` was processed: the operator's
+// views use only what was known when the newest frame they have was taken.
+struct TimedModel {
   TimePoint time;
   std::shared_ptr<const carve::Mesh> mesh;
+  std::shared_ptr<const recon::MapSnapshot> snapshot;
 };
 
 // The carved mesh in the renderer's layout.
@@ -167,21 +169,23 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   std::vector<geo::Vec3> recon_truth, recon_estimate, recon_kinematic;
   // The bench and the space the camera moves in; a point outside is refused by the carver.
   carve::MapFollower carving(carve::WorkingVolume{{-0.9, -0.8, -0.2}, {0.9, 0.8, 1.3}, 0.5});
-  // The meshes the carving had, by the capture time of the frame that produced them: the
-  // operator's views use only what was known when the newest frame it has was taken.
-  std::deque<TimedMesh> meshes;
-  uint64_t mesh_version = 0;
+  std::deque<TimedModel> models;
+  uint64_t mesh_version = 0, snapshot_version = UINT64_MAX;
   auto follow_map = [&](TimePoint captured) {
     auto events = reconstruction->events_since(carving.last_sequence());
     if (!events) return;   // the log is a million events long: not in a run like this
     const auto t0 = std::chrono::steady_clock::now();
     carving.apply(*events);
     if (!events->empty()) result.recon.carve_ms.push_back(ms_since(t0));
-    if (carving.carver().version() != mesh_version) {
-      mesh_version = carving.carver().version();
-      meshes.push_back({captured, std::make_shared<const carve::Mesh>(carving.carver().mesh())});
-      if (meshes.size() > 64) meshes.pop_front();
-    }
+    auto snap = reconstruction->snapshot();
+    if (carving.carver().version() == mesh_version && snap->version == snapshot_version) return;
+    auto mesh = carving.carver().version() == mesh_version && !models.empty()
+                    ? models.back().mesh
+                    : std::make_shared<const carve::Mesh>(carving.carver().mesh());
+    mesh_version = carving.carver().version();
+    snapshot_version = snap->version;
+    models.push_back({captured, std::move(mesh), std::move(snap)});
+    if (models.size() > 64) models.pop_front();
   };
   if (o.rig.recon_enabled) {
     recon::ReconConfig rc;
@@ -261,7 +265,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   predict::ModeSelectorConfig selector_config;
   selector_config.forced = o.forced_mode;
   predict::ModeSelector selector(selector_config);
-  const carve::Mesh* uploaded = nullptr;
+  std::shared_ptr<const carve::Mesh> uploaded;
   std::vector<Eigen::Vector3f> mesh_vertices;
   std::vector<std::array<uint32_t, 3>> mesh_triangles;
   std::vector<predict::ModelKeyframe> model_keyframes;   // the snapshot's, as the renderer takes them
@@ -308,18 +312,19 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
     // What the model offered when the newest frame was taken.
     predict::ModeOffer offer;
     offer.plane = pred.mode == predict::Mode::Plane;
-    std::shared_ptr<const carve::Mesh> mesh;
-    for (auto it = meshes.rbegin(); it != meshes.rend() && !mesh; ++it)
-      if (it->time <= newest->capture_time) mesh = it->mesh;
+    const TimedModel* model = nullptr;
+    for (auto it = models.rbegin(); it != models.rend() && !model; ++it)
+      if (it->time <= newest->capture_time) model = &*it;
+    const std::shared_ptr<const carve::Mesh> mesh = model ? model->mesh : nullptr;
     structure_rgb.release();
     model_rgb.release();
     if (mesh && mesh->triangles.size() >= 1) {
       offer.mesh_facets = mesh->triangles.size();
-      if (mesh.get() != uploaded) {
+      if (mesh != uploaded) {
         to_render_mesh(*mesh, mesh_vertices, mesh_triangles);
         if (auto e = (*structure_view)->set_mesh(mesh_vertices, mesh_triangles); !e) return std::unexpected(e.error());
         if (auto e = (*model_view)->set_mesh(mesh_vertices, mesh_triangles); !e) return std::unexpected(e.error());
-        uploaded = mesh.get();
+        uploaded = mesh;
       }
       // Pixels a view does not texture show the plane warp.
       auto composite = [&](cv::Mat& view) {
@@ -327,17 +332,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
         view.copyTo(filled, covered);
         view = filled;
       };
-      auto t = std::chrono::steady_clock::now();
-      // Ids above the reconstruction's: the newest frame textures the views too.
-      const predict::ModelKeyframe newest_kf{0x80000000u | newest->sequence, newest->rgb, newest->intrinsics,
-                                             newest->T_world_camera};
-      auto st = (*structure_view)->render(desired, {&newest_kf}, structure_rgb, &covered);
-      if (!st) return std::unexpected("structure view: " + st.error());
-      offer.structure_coverage = st->coverage;
-      composite(structure_rgb);
-      result.render_ms["structure"].push_back(ms_since(t));
-
-      const auto snap = reconstruction->snapshot();
+      const auto& snap = model->snapshot;
       if (snap->version != model_snapshot) {
         model_snapshot = snap->version;
         model_keyframes.clear();
@@ -360,7 +355,19 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
           T_link_map.translation() = dt / n;
         }
       }
-      // Only keyframes the operator had: taken no later than the newest frame.
+      auto t = std::chrono::steady_clock::now();
+      // Ids above the reconstruction's: the newest frame textures the views too.
+      // Both in the map's convention, like the mesh.
+      const predict::ModelKeyframe newest_kf{0x80000000u | newest->sequence, newest->rgb, newest->intrinsics,
+                                             newest->T_world_camera * T_link_map};
+      auto st = (*structure_view)->render(desired * T_link_map, {&newest_kf}, structure_rgb, &covered);
+      if (!st) return std::unexpected("structure view: " + st.error());
+      offer.structure_coverage = st->coverage;
+      composite(structure_rgb);
+      result.render_ms["structure"].push_back(ms_since(t));
+
+      // Only keyframes the operator had: taken no later than the newest frame (the snapshot,
+      // of that time, already says so; the check keeps it true if that ever changes).
       std::vector<geo::Pose> poses;
       std::vector<size_t> known;
       for (size_t i = 0; i < model_keyframes.size(); ++i)
@@ -370,8 +377,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
         }
       // The newest frame is a candidate too, in the map's convention like the keyframes: it
       // is often the closest of all, and then it dominates the blend.
-      predict::ModelKeyframe newest_in_map = newest_kf;
-      newest_in_map.T_world_camera = newest->T_world_camera * T_link_map;
+      const predict::ModelKeyframe& newest_in_map = newest_kf;
       poses.push_back(newest_in_map.T_world_camera);
       std::vector<const predict::ModelKeyframe*> chosen;
       for (size_t i : predict::closest_keyframes(desired * T_link_map, poses, static_cast<size_t>(o.model_keyframes), plane_depth))

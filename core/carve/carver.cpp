@@ -88,6 +88,7 @@ struct Carver::Impl {
 
   explicit Impl(WorkingVolume v) : volume(v) {
     const Eigen::Vector3d lo = v.min.array() - v.margin, hi = v.max.array() + v.margin;
+    scale = (hi - lo).norm() + std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
     for (uint32_t i = 0; i < 8; ++i) {
       const Point p(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
       dt.insert(p)->info() = kFirstBoxId + i;
@@ -261,7 +262,7 @@ struct Carver::Impl {
     Eigen::Matrix<double, 4, 3> n;
     Eigen::Vector4d w, eps;
   };
-  static Tetra tetra(Cell c) {
+  Tetra tetra(Cell c) const {
     std::array<Eigen::Vector3d, 4> p;
     for (int i = 0; i < 4; ++i) p[i] = to_eigen(c->vertex(i)->point());
     Tetra t;
@@ -272,12 +273,15 @@ struct Carver::Impl {
       if (n.dot(p[i] - q) < 0) n = -n;
       t.n.row(i) = n.transpose();
       t.w[i] = n.dot(q);
-      // About 1e4 times the worst rounding for coordinates of a few metres.
-      t.eps[i] = 1e-12 * e1.norm() * e2.norm() * kScale;
+      // About 1e3 times the worst rounding of n.x - w for coordinates within `scale`: the
+      // normal's own (relative to its edges) and that of its edges' differences, carried
+      // over a lever of `scale`.
+      t.eps[i] = 1e-13 * scale * (e1.norm() * e2.norm() + scale * (e1.norm() + e2.norm()));
     }
     return t;
   }
-  static constexpr double kScale = 10.0;   // metres: more than any distance in a working volume
+  // Metres: more than any coordinate or distance in the working volume with its margin.
+  double scale = 1.0;
 
   // Whether segment a-b meets the open tetrahedron, decided in floating point only where
   // the rounding bounds leave no doubt.
@@ -533,9 +537,13 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_points(
   // In space-filling-curve order: each point is located from the last one's cells.
   std::vector<size_t> order(batch.size());
   std::iota(order.begin(), order.end(), size_t{0});
-  std::vector<Point> where(batch.size());
+  std::vector<Point> where(batch.size(), Point(0, 0, 0));
   for (size_t i = 0; i < batch.size(); ++i)
     if (batch[i].second.allFinite()) where[i] = to_cgal(batch[i].second);
+  // An id twice in one batch: the first, in the caller's order, is the one that counts.
+  std::unordered_set<uint32_t> seen;
+  std::vector<bool> repeated(batch.size(), false);
+  for (size_t i = 0; i < batch.size(); ++i) repeated[i] = !seen.insert(batch[i].first).second;
   CGAL::spatial_sort(order.begin(), order.end(),
                      CGAL::Spatial_sort_traits_adapter_3<K, CGAL::Pointer_property_map<Point>::type>(
                          CGAL::make_property_map(where)));
@@ -546,8 +554,8 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_points(
       refuse(id, "id is reserved for the working volume's corners");
       continue;
     }
-    if (m.points.contains(id)) {
-      refuse(id, "already in the map (move it instead)");
+    if (m.points.contains(id) || repeated[i]) {
+      refuse(id, repeated[i] ? "given twice in one batch" : "already in the map (move it instead)");
       continue;
     }
     if (!m.inside(p)) {

@@ -8,7 +8,7 @@
 // point replaces only its conflict cells and puts only the rays that crossed them into the
 // new cells (the paper's Fig. 5); removing or moving a point does the same in the hole it
 // leaves. One exact test decides whether a ray crosses a cell, so the incremental result
-// equals the batch one even on degenerate geometry. The mesh is kept as a set of boundary
+// equals the batch one (on exactly degenerate input, see docs/carving.md). The mesh is kept as a set of boundary
 // facets updated around the cells that changed, with a version counter and a log, so a
 // renderer or the link can take just what changed.
 //

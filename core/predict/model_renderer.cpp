@@ -142,9 +142,9 @@ struct ModelRenderer::Impl {
     const int n = config.texture_slots;
     glGenTextures(1, &images);
     glBindTexture(GL_TEXTURE_2D_ARRAY, images);
-    int levels = 1;
-    while ((std::max(image_w, image_h) >> levels) > 0) ++levels;
-    glTexStorage3D(GL_TEXTURE_2D_ARRAY, levels, GL_RGB8, image_w, image_h, n);
+    // One level: keyframes are seen at about their own resolution, and the views sample
+    // them in per-fragment branches, where mipmap selection would be undefined anyway.
+    glTexStorage3D(GL_TEXTURE_2D_ARRAY, 1, GL_RGB8, image_w, image_h, n);
     glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
@@ -303,18 +303,11 @@ std::expected<ModelRenderStats, std::string> ModelRenderer::render(const geo::Po
     for (size_t s = 0; s < m.slots.size(); ++s)
       if (m.slots[s].used && m.slots[s].id == keyframes[i]->id) needed[s] = true;
   std::vector<int> layer(n);
-  bool uploaded = false;
   for (size_t i = 0; i < n; ++i) {
-    const int before = stats.uploads;
     auto s = m.slot_for(*keyframes[i], needed, T_world_desired, stats.uploads);
     if (!s) return std::unexpected(fmt::format("model view: keyframe {}: {}", keyframes[i]->id, s.error()));
     layer[i] = *s;
     needed[static_cast<size_t>(*s)] = true;
-    uploaded = uploaded || stats.uploads > before;
-  }
-  if (uploaded) {
-    glBindTexture(GL_TEXTURE_2D_ARRAY, m.images);
-    glGenerateMipmap(GL_TEXTURE_2D_ARRAY);
   }
   for (size_t i = 0; i < n; ++i) {
     auto& s = m.slots[static_cast<size_t>(layer[i])];

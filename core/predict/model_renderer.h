@@ -35,7 +35,7 @@ struct ModelKeyframe {
 };
 
 struct ModelRenderConfig {
-  int texture_slots = 8;              // keyframe images held in texture memory, and blended at most per view
+  int texture_slots = 8;              // keyframe images held in texture memory (a view blends at most 8)
   int shadow_size = 512;              // each keyframe's depth pre-pass, pixels square
   double angle_sigma_rad = 0.05;      // blend weight falls off with the angle between rays
   double border_px = 12.0;            // and towards a keyframe's image border

@@ -19,6 +19,12 @@ namespace pd::store {
 
 static_assert(std::endian::native == std::endian::little, "the project's files are little-endian");
 
+// What every reader of a pose accepts: finite, a proper rotation (to 1e-6) and a translation.
+inline bool is_rigid_motion(const geo::Pose& T) {
+  const geo::Mat3 R = T.linear();
+  return T.matrix().allFinite() && (R * R.transpose() - geo::Mat3::Identity()).norm() <= 1e-6 && R.determinant() > 0;
+}
+
 class Writer {
  public:
   template <typename T>
@@ -67,9 +73,7 @@ class Reader {
         if (!std::isfinite(*v)) return std::unexpected(fmt::format("byte {}: {} is not finite", at_ - 8, what));
         T.matrix()(r, c) = *v;
       }
-    const geo::Mat3 R = T.linear();
-    if ((R * R.transpose() - geo::Mat3::Identity()).norm() > 1e-6 || R.determinant() < 0)
-      return std::unexpected(fmt::format("byte {}: {} is not a rotation", at_, what));
+    if (!is_rigid_motion(T)) return std::unexpected(fmt::format("byte {}: {} is not a rotation", at_, what));
     return T;
   }
   // A count that must fit in what is left, `min_each` bytes per item.

@@ -21,7 +21,7 @@ constexpr uint32_t kVersion = 1;
 constexpr int kMaxSide = 8192;
 constexpr const char* kIndexName = "index.pdki";
 
-std::vector<uint8_t> encode(const StoredKeyframe& k) {
+std::expected<std::vector<uint8_t>, std::string> encode(const StoredKeyframe& k) {
   Writer w;
   w.put(k.id);
   w.put(k.capture_ns);
@@ -34,7 +34,8 @@ std::vector<uint8_t> encode(const StoredKeyframe& k) {
   std::vector<uint8_t> png;
   cv::Mat bgr;
   cv::cvtColor(k.rgb, bgr, cv::COLOR_RGB2BGR);
-  cv::imencode(".png", bgr, png, {cv::IMWRITE_PNG_COMPRESSION, 1});
+  if (!cv::imencode(".png", bgr, png, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+    return std::unexpected(fmt::format("keyframe {}: the image does not encode as PNG", k.id));
   w.put_bytes(png.data(), png.size());
   return w.bytes;
 }
@@ -92,6 +93,9 @@ std::expected<std::unique_ptr<KeyframeStore>, std::string> KeyframeStore::open(K
   std::error_code ec;
   fs::create_directories(config.dir, ec);
   if (ec) return std::unexpected(fmt::format("{}: cannot create the keyframe folder: {}", config.dir, ec.message()));
+  // The folder's own entry must survive a crash too, or so would none of its keyframes.
+  if (auto p = fs::path(config.dir).lexically_normal().parent_path(); !p.empty())
+    if (auto synced = sync_folder(p.string()); !synced) return std::unexpected(synced.error());
   auto s = std::unique_ptr<KeyframeStore>(new KeyframeStore(config));
   // Leftovers of writes a crash cut short: never reported stored.
   for (const auto& e : fs::directory_iterator(config.dir, ec))
@@ -116,10 +120,14 @@ std::expected<std::unique_ptr<KeyframeStore>, std::string> KeyframeStore::open(K
     }
   }
   // Files the index does not list: a crash came between a keyframe's file and the index.
+  // (Listed ones are read when first needed.)
+  std::set<std::string> listed;
+  for (const auto& [id, entry] : s->entries_) listed.insert(s->path_of(id));
   bool adopted = false;
   for (const auto& e : fs::directory_iterator(config.dir, ec)) {
     if (e.path().extension() != ".pdkf") continue;
     const std::string path = e.path().string();
+    if (listed.contains(path)) continue;
     auto bytes = read_checked_file(path, kKeyframeMagic, kVersion, "PD keyframe");
     auto k = bytes ? decode(*bytes, path) : std::unexpected(bytes.error());
     if (k && s->path_of(k->id) == path) {
@@ -129,9 +137,6 @@ std::expected<std::unique_ptr<KeyframeStore>, std::string> KeyframeStore::open(K
       }
       continue;
     }
-    bool listed = false;
-    for (const auto& [id, entry] : s->entries_) listed = listed || s->path_of(id) == path;
-    if (listed) continue;   // reported when read: its data is not touched here
     ++s->counters_.unreadable;
     fs::rename(path, path + ".bad", ec);   // kept for whoever looks, out of the way
   }
@@ -156,10 +161,18 @@ std::expected<void, std::string> KeyframeStore::put(const StoredKeyframe& k) {
   if (k.rgb.type() != CV_8UC3 || k.rgb.cols != k.camera.width || k.rgb.rows != k.camera.height)
     return std::unexpected(fmt::format("keyframe store: keyframe {}: image {}x{} (type {}) does not match its {}x{} camera",
                                        k.id, k.rgb.cols, k.rgb.rows, k.rgb.type(), k.camera.width, k.camera.height));
-  const geo::Mat3 R = k.T_world_camera.linear();
-  if (!k.T_world_camera.matrix().allFinite() || (R * R.transpose() - geo::Mat3::Identity()).norm() > 1e-6)
+  // What would not read back is refused now, not found out at the next open.
+  if (!is_rigid_motion(k.T_world_camera))
     return std::unexpected(fmt::format("keyframe store: keyframe {}: the pose is not a rigid motion", k.id));
-  if (auto w = write_checked_file(path_of(k.id), kKeyframeMagic, kVersion, encode(k)); !w)
+  if (k.camera.width > kMaxSide || k.camera.height > kMaxSide)
+    return std::unexpected(fmt::format("keyframe store: keyframe {}: {}x{} is larger than {} a side", k.id,
+                                       k.camera.width, k.camera.height, kMaxSide));
+  for (double v : {k.camera.fx, k.camera.fy, k.camera.cx, k.camera.cy, k.camera.k1, k.camera.k2, k.camera.p1,
+                   k.camera.p2, k.camera.k3})
+    if (!std::isfinite(v)) return std::unexpected(fmt::format("keyframe store: keyframe {}: an intrinsic is not finite", k.id));
+  auto bytes = encode(k);
+  if (!bytes) return std::unexpected("keyframe store: " + bytes.error());
+  if (auto w = write_checked_file(path_of(k.id), kKeyframeMagic, kVersion, *bytes); !w)
     return std::unexpected("keyframe store: " + w.error());
   entries_[k.id] = Entry{k.T_world_camera, nullptr};
   if (auto w = write_index(); !w) {
@@ -176,7 +189,8 @@ std::expected<void, std::string> KeyframeStore::put(const StoredKeyframe& k) {
 std::expected<void, std::string> KeyframeStore::update_pose(uint32_t id, const geo::Pose& T) {
   auto it = entries_.find(id);
   if (it == entries_.end()) return std::unexpected(fmt::format("keyframe store: no keyframe {}", id));
-  if (!T.matrix().allFinite()) return std::unexpected(fmt::format("keyframe store: keyframe {}: pose not finite", id));
+  if (!is_rigid_motion(T))
+    return std::unexpected(fmt::format("keyframe store: keyframe {}: the pose is not a rigid motion", id));
   const geo::Pose before = it->second.pose;
   it->second.pose = T;
   if (auto w = write_index(); !w) {

@@ -150,7 +150,7 @@ TEST(Carve, BadInputIsRefusedAndChangesNothing) {
   const auto refused = c.add_points({{5, {0.3, 0.3, 0.0}},
                                      {6, {50, 0, 0}},
                                      {7, {0.3, 0.3, 0.0}},     // on point 5, just added
-                                     {5, {0.4, 0.3, 0.0}},     // id 5 again
+                                     {5, {0.4, 0.3, 0.0}},     // id 5 again, in the same batch
                                      {8, {0.1, -0.2, 0.1}}});
   std::set<uint32_t> ids;
   for (const auto& [id, why] : refused) {

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <limits>
 #include <thread>
 
 #include <fmt/format.h>
@@ -108,6 +109,11 @@ TEST(KeyframeStore, BadInputAndDamagedFilesAreNamedAndNothingIsLost) {
   skew.T_world_camera.linear() *= 2.0;
   EXPECT_FALSE((*s)->put(skew));
   EXPECT_FALSE((*s)->update_pose(9, geo::Pose::Identity()));
+  // A pose the index could not be read back with is refused, so the store always reopens.
+  EXPECT_FALSE((*s)->update_pose(1, skew.T_world_camera));
+  auto huge = test::patterned_keyframe(5);
+  huge.camera.fx = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE((*s)->put(huge));
   EXPECT_EQ((*s)->ids(), (std::vector<uint32_t>{1, 2}));
   s->reset();
 

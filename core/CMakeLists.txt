@@ -28,7 +28,8 @@ add_library(pd_predict STATIC
   predict/predictor.cpp
   predict/keyframe_ranking.cpp
   predict/model_renderer.cpp
-  predict/mode_selector.cpp)
+  predict/mode_selector.cpp
+  predict/point_surface.cpp)
 target_link_libraries(pd_predict PUBLIC pd_geometry pd_drivers pd_opencv pd_render)
 # The warp's per-pixel loops only vectorize with the full cost model (-O2's "very cheap"
 # model refuses loops of unknown length).

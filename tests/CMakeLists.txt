@@ -25,7 +25,8 @@ set(PD_TEST_LIBS pd_carve pd_test_support)
 pd_test(carve_test unit/carve_test.cpp)
 
 set(PD_TEST_LIBS pd_predict)
-pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp unit/mode_selector_test.cpp)
+pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp unit/mode_selector_test.cpp
+        unit/point_surface_test.cpp)
 
 set(PD_TEST_LIBS pd_mocks pd_drivers)
 pd_test(drivers_mocks_test unit/wam_driver_test.cpp unit/wam_model_test.cpp unit/phantom_driver_test.cpp unit/camera_driver_test.cpp

@@ -22,6 +22,7 @@
 #include "core/predict/keyframe_ranking.h"
 #include "core/predict/mode_selector.h"
 #include "core/predict/model_renderer.h"
+#include "core/predict/point_surface.h"
 #include "core/predict/predictor.h"
 #include "core/carve/map_follower.h"
 #include "core/recon/reconstruction.h"
@@ -315,23 +316,10 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
     const TimedModel* model = nullptr;
     for (auto it = models.rbegin(); it != models.rend() && !model; ++it)
       if (it->time <= newest->capture_time) model = &*it;
-    const std::shared_ptr<const carve::Mesh> mesh = model ? model->mesh : nullptr;
     structure_rgb.release();
     model_rgb.release();
-    if (mesh && mesh->triangles.size() >= 1) {
-      offer.mesh_facets = mesh->triangles.size();
-      if (mesh != uploaded) {
-        to_render_mesh(*mesh, mesh_vertices, mesh_triangles);
-        if (auto e = (*structure_view)->set_mesh(mesh_vertices, mesh_triangles); !e) return std::unexpected(e.error());
-        if (auto e = (*model_view)->set_mesh(mesh_vertices, mesh_triangles); !e) return std::unexpected(e.error());
-        uploaded = mesh;
-      }
-      // Pixels a view does not texture show the plane warp.
-      auto composite = [&](cv::Mat& view) {
-        cv::Mat filled = pred.rgb.clone();
-        view.copyTo(filled, covered);
-        view = filled;
-      };
+    if (model) {
+      const auto& mesh = model->mesh;
       const auto& snap = model->snapshot;
       if (snap->version != model_snapshot) {
         model_snapshot = snap->version;
@@ -355,35 +343,65 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
           T_link_map.translation() = dt / n;
         }
       }
-      auto t = std::chrono::steady_clock::now();
-      // Ids above the reconstruction's: the newest frame textures the views too.
-      // Both in the map's convention, like the mesh.
+      // Pixels a view does not texture show the plane warp.
+      auto composite = [&](cv::Mat& view) {
+        cv::Mat filled = pred.rgb.clone();
+        view.copyTo(filled, covered);
+        view = filled;
+      };
+      // Ids above the reconstruction's: the newest frame textures the views too. Both in the
+      // map's convention, like the mesh.
       const predict::ModelKeyframe newest_kf{0x80000000u | newest->sequence, newest->rgb, newest->intrinsics,
                                              newest->T_world_camera * T_link_map};
-      auto st = (*structure_view)->render(desired * T_link_map, {&newest_kf}, structure_rgb, &covered);
-      if (!st) return std::unexpected("structure view: " + st.error());
-      offer.structure_coverage = st->coverage;
-      composite(structure_rgb);
-      result.render_ms["structure"].push_back(ms_since(t));
-
-      // Only keyframes the operator had: taken no later than the newest frame (the snapshot,
-      // of that time, already says so; the check keeps it true if that ever changes).
-      std::vector<geo::Pose> poses;
-      std::vector<size_t> known;
-      for (size_t i = 0; i < model_keyframes.size(); ++i)
-        if (snap->keyframes[i].image->capture_time <= newest->capture_time) {
-          poses.push_back(model_keyframes[i].T_world_camera);
-          known.push_back(i);
+      const bool carved = mesh && mesh->triangles.size() >= selector_config.min_facets;
+      if (carved && mesh != uploaded) {
+        to_render_mesh(*mesh, mesh_vertices, mesh_triangles);
+        if (auto e = (*structure_view)->set_mesh(mesh_vertices, mesh_triangles); !e) return std::unexpected(e.error());
+        if (auto e = (*model_view)->set_mesh(mesh_vertices, mesh_triangles); !e) return std::unexpected(e.error());
+        uploaded = mesh;
+      }
+      // Structure: through the carved mesh, or before there is one, through the map points
+      // the newest frame sees, triangulated in its image.
+      auto t = std::chrono::steady_clock::now();
+      bool surface = carved;
+      if (!carved && !snap->points.empty()) {
+        std::vector<geo::Vec3> pts;
+        for (const auto& p : snap->points) pts.push_back(p.X);
+        const auto ps = predict::triangulate_in_view(pts, newest_kf.T_world_camera, newest->intrinsics);
+        offer.mesh_facets = ps.triangles.size();
+        surface = !ps.triangles.empty();
+        if (surface) {
+          if (auto e = (*structure_view)->set_mesh(ps.vertices, ps.triangles); !e) return std::unexpected(e.error());
+          uploaded.reset();   // the structure view no longer holds the carved mesh
         }
-      // The newest frame is a candidate too, in the map's convention like the keyframes: it
-      // is often the closest of all, and then it dominates the blend.
-      const predict::ModelKeyframe& newest_in_map = newest_kf;
-      poses.push_back(newest_in_map.T_world_camera);
-      std::vector<const predict::ModelKeyframe*> chosen;
-      for (size_t i : predict::closest_keyframes(desired * T_link_map, poses, static_cast<size_t>(o.model_keyframes), plane_depth))
-        chosen.push_back(i < known.size() ? &model_keyframes[known[i]] : &newest_in_map);
-      offer.keyframes_near = chosen.size() - std::count(chosen.begin(), chosen.end(), &newest_in_map);
-      if (!chosen.empty()) {
+      }
+      if (surface) {
+        auto st = (*structure_view)->render(desired * T_link_map, {&newest_kf}, structure_rgb, &covered);
+        if (!st) return std::unexpected("structure view: " + st.error());
+        offer.structure_coverage = st->coverage;
+        composite(structure_rgb);
+        result.render_ms["structure"].push_back(ms_since(t));
+      }
+
+      if (carved) {
+        offer.mesh_facets = mesh->triangles.size();
+        // Only keyframes the operator had: taken no later than the newest frame (the
+        // snapshot, of that time, already says so; the check keeps it true if that changes).
+        std::vector<geo::Pose> poses;
+        std::vector<size_t> known;
+        for (size_t i = 0; i < model_keyframes.size(); ++i)
+          if (snap->keyframes[i].image->capture_time <= newest->capture_time) {
+            poses.push_back(model_keyframes[i].T_world_camera);
+            known.push_back(i);
+          }
+        // The newest frame is a candidate too: it is often the closest of all, and then it
+        // dominates the blend.
+        poses.push_back(newest_kf.T_world_camera);
+        std::vector<const predict::ModelKeyframe*> chosen;
+        for (size_t i :
+             predict::closest_keyframes(desired * T_link_map, poses, static_cast<size_t>(o.model_keyframes), plane_depth))
+          chosen.push_back(i < known.size() ? &model_keyframes[known[i]] : &newest_kf);
+        offer.keyframes_near = chosen.size() - std::count(chosen.begin(), chosen.end(), &newest_kf);
         t = std::chrono::steady_clock::now();
         auto mv = (*model_view)->render(desired * T_link_map, chosen, model_rgb, &covered);
         if (!mv) return std::unexpected("model view: " + mv.error());

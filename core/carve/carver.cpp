@@ -110,6 +110,7 @@ struct Carver::Impl {
     if (!origin_hint_ok()) origin_hint = hint;
     std::vector<Cell> out;
     const uint64_t unsure = counters.unsure_crossings;
+    const Vertex end = points.at(ray.point).vertex;
     bool first = true, doubt = false;
     for (Cell c : dt.segment_traverser_cell_handles(to_cgal(ray.origin), to_cgal(ray.end), origin_hint)) {
       if (first) {
@@ -120,7 +121,7 @@ struct Carver::Impl {
       if (dt.is_infinite(c)) continue;
       if (crosses(c, ray)) {
         out.push_back(c);
-      } else if (!c->has_vertex(points.at(ray.point).vertex)) {
+      } else if (!c->has_vertex(end)) {
         doubt = true;   // touched only, away from the end: the segment is degenerate here
       }
     }

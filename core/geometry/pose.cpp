@@ -64,4 +64,8 @@ Pose interpolate(const Pose& a, const Pose& b, double s) {
   return make_pose(qa.slerp(s, qb).toRotationMatrix(), (1.0 - s) * a.translation() + s * b.translation());
 }
 
+double view_gap(const Pose& a, const Pose& b, double metres_per_radian) {
+  return (a.translation() - b.translation()).norm() + metres_per_radian * rotation_angle(a.linear(), b.linear());
+}
+
 }  // namespace pd::geo

@@ -16,6 +16,9 @@ Mat3 rot_z(double a);
 
 // Angle of the rotation between two orientations, in radians.
 double rotation_angle(const Mat3& a, const Mat3& b);
+// How far apart two views are, in metres: the gap between camera centres plus
+// `metres_per_radian` for the angle between their orientations.
+double view_gap(const Pose& a, const Pose& b, double metres_per_radian = 0.3);
 // Rotation vector (axis * angle) of R.
 Vec3 log_rotation(const Mat3& R);
 Mat3 exp_rotation(const Vec3& w);

@@ -174,10 +174,7 @@ struct ModelRenderer::Impl {
         }
         return static_cast<int>(i);
       }
-    // Centre distance plus 0.3 m per radian of viewing direction, as in main memory.
-    auto farness = [&](const Slot& s) {
-      return (s.pose.translation() - view.translation()).norm() + 0.3 * geo::rotation_angle(s.pose.linear(), view.linear());
-    };
+    auto farness = [&](const Slot& s) { return geo::view_gap(s.pose, view); };   // as main memory measures
     int best = -1;
     for (size_t i = 0; i < slots.size(); ++i) {
       if (needed[i]) continue;

@@ -77,12 +77,6 @@ std::expected<StoredKeyframe, std::string> decode(const std::vector<uint8_t>& by
 
 size_t bytes_of(const StoredKeyframe& k) { return k.rgb.total() * k.rgb.elemSize(); }
 
-// Eviction's measure, in metres: the gap between camera centres plus 0.3 m per radian of
-// viewing direction (a keyframe looking the other way is as far as one 1 m off).
-double farness(const geo::Pose& a, const geo::Pose& b) {
-  return (a.translation() - b.translation()).norm() + 0.3 * geo::rotation_angle(a.linear(), b.linear());
-}
-
 }  // namespace
 
 std::string KeyframeStore::path_of(uint32_t id) const {
@@ -228,12 +222,16 @@ void KeyframeStore::hold(const std::shared_ptr<const StoredKeyframe>& k) {
   if (e.image) memory_bytes_ -= bytes_of(*e.image);
   e.image = k;
   memory_bytes_ += bytes_of(*k);
-  // Over the quota: the farthest from the view go (never the one just held).
+  // Over the quota: the farthest from the view go (never the one just held); a keyframe
+  // looking the other way counts as far as one a metre off.
   while (memory_bytes_ > config_.main_memory_bytes) {
     uint32_t worst = 0;
     double far = -1;
     for (const auto& [id, entry] : entries_)
-      if (entry.image && id != k->id && farness(entry.pose, view_) > far) far = farness(entry.pose, view_), worst = id;
+      if (entry.image && id != k->id && geo::view_gap(entry.pose, view_) > far) {
+        far = geo::view_gap(entry.pose, view_);
+        worst = id;
+      }
     if (far < 0) break;
     memory_bytes_ -= bytes_of(*entries_.at(worst).image);
     entries_.at(worst).image.reset();

@@ -11,28 +11,15 @@
 #include "drivers/camera/camera_driver.h"
 #include "mocks/camera/sim_camera_source.h"
 #include "mocks/scene/scene_renderer.h"
+#include "tests/support/bench_scene_test.h"
 
 namespace pd {
 namespace {
 
 using drivers::PixelFormat;
 
-class CameraMockTest : public ::testing::Test {
+class CameraMockTest : public test::BenchSceneTest<320, 240> {
  protected:
-  static void SetUpTestSuite() {
-    auto gl = render::EglContext::create_headless();
-    ASSERT_TRUE(gl) << gl.error();
-    gl_ = std::move(*gl);
-    scene_ = new mocks::SyntheticScene(mocks::SyntheticScene::workbench());
-    auto r = mocks::SceneRenderer::create(*scene_, geo::CameraIntrinsics::elbow_camera(320, 240));
-    ASSERT_TRUE(r) << r.error();
-    renderer_ = std::move(*r);
-  }
-  static void TearDownTestSuite() {
-    renderer_.reset();
-    gl_.reset();
-    delete scene_;
-  }
   static geo::Pose home() { return geo::look_at({0.0, 0.0, 0.85}, {0.0, 0.0, 0.0}, {0.0, -1.0, 0.0}); }
   static cv::Mat as_mat(const drivers::Image& i) {
     return cv::Mat(i.height, i.width, CV_8UC3, const_cast<uint8_t*>(i.pixels.data())).clone();
@@ -51,9 +38,6 @@ class CameraMockTest : public ::testing::Test {
     }
     return out;
   }
-  static inline std::unique_ptr<render::EglContext> gl_;
-  static inline mocks::SyntheticScene* scene_ = nullptr;
-  static inline std::unique_ptr<mocks::SceneRenderer> renderer_;
 };
 
 TEST_F(CameraMockTest, EveryFormatDecodesToTheRenderedView) {

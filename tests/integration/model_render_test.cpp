@@ -13,6 +13,7 @@
 #include "core/predict/model_renderer.h"
 #include "core/render/egl_context.h"
 #include "mocks/scene/scene_renderer.h"
+#include "tests/support/bench_scene_test.h"
 
 namespace pd::predict {
 namespace {
@@ -46,46 +47,20 @@ TEST(KeyframeRanking, ByCentreAngleAndWhereThePrincipalRaysMeetTheScene) {
   EXPECT_NEAR(keyframe_distance(desired, kf[0], depth, centres), keyframe_distance(desired, kf[2], depth, centres), 1e-12);
 }
 
-class ModelRenderTest : public ::testing::Test {
+class ModelRenderTest : public test::BenchSceneTest<640, 480> {
  protected:
-  static void SetUpTestSuite() {
-    auto gl = render::EglContext::create_headless();
-    ASSERT_TRUE(gl) << gl.error();
-    gl_ = std::move(*gl);
-    scene_ = new mocks::SyntheticScene(mocks::SyntheticScene::workbench());
-    camera_ = geo::CameraIntrinsics::elbow_camera(640, 480);
-    auto r = mocks::SceneRenderer::create(*scene_, camera_);
-    ASSERT_TRUE(r) << r.error();
-    truth_ = std::move(*r);
-  }
-  static void TearDownTestSuite() {
-    truth_.reset();
-    gl_.reset();
-    delete scene_;
-  }
-  static cv::Mat shoot(const geo::Pose& pose) {
-    cv::Mat out;
-    auto r = truth_->render(pose, out);
-    EXPECT_TRUE(r) << r.error();
-    return out;
-  }
-  static ModelKeyframe keyframe(uint32_t id, const geo::Pose& pose) { return {id, shoot(pose), camera_, pose}; }
+  static ModelKeyframe keyframe(uint32_t id, const geo::Pose& pose) { return {id, render(pose), camera_, pose}; }
+  // PSNR over the masked pixels only.
   static double psnr_where(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
-    cv::Mat am, bm;
-    a.copyTo(am, mask);
-    b.copyTo(bm, mask);
-    const double share = cv::countNonZero(mask) / static_cast<double>(mask.total());
-    // The mean squared error over the masked pixels only.
     cv::Mat d;
-    cv::absdiff(am, bm, d);
+    cv::absdiff(a, b, d);
     d.convertTo(d, CV_64F);
-    const double mse = cv::sum(d.mul(d))[0] + cv::sum(d.mul(d))[1] + cv::sum(d.mul(d))[2];
-    return 10.0 * std::log10(255.0 * 255.0 / (mse / (3.0 * share * static_cast<double>(mask.total()))));
+    cv::Mat squared = d.mul(d);
+    squared.setTo(0, mask == 0);
+    const cv::Scalar sq = cv::sum(squared);
+    const double n = 3.0 * cv::countNonZero(mask);
+    return 10.0 * std::log10(255.0 * 255.0 / ((sq[0] + sq[1] + sq[2]) / n));
   }
-  static inline std::unique_ptr<render::EglContext> gl_;
-  static inline mocks::SyntheticScene* scene_ = nullptr;
-  static inline geo::CameraIntrinsics camera_;
-  static inline std::unique_ptr<mocks::SceneRenderer> truth_;
 };
 
 TEST_F(ModelRenderTest, KeyframesProjectedThroughTheirLensReproduceTheTrueView) {
@@ -113,7 +88,7 @@ TEST_F(ModelRenderTest, KeyframesProjectedThroughTheirLensReproduceTheTrueView) 
   EXPECT_EQ(stats->uploads, 4);
   EXPECT_EQ(stats->depth_passes, 4);
   EXPECT_GT(stats->coverage, 0.95);
-  const cv::Mat truth = shoot(desired);
+  const cv::Mat truth = render(desired);
   const double psnr = psnr_where(view, truth, covered);
   EXPECT_GT(psnr, 30.0) << "textured view against the truth";
   RecordProperty("psnr_db", std::to_string(psnr));
@@ -133,7 +108,7 @@ TEST_F(ModelRenderTest, SurfacesHiddenFromAKeyframeAreNotTexturedFromIt) {
   const geo::Vec3 target(0.0, 0.0, 0.0);
   const ModelKeyframe low = keyframe(1, looking_down_from({0.0, -0.45, 0.25}, target));
   const geo::Pose desired = looking_down_from({0.0, 0.30, 0.45}, target);
-  const cv::Mat truth = shoot(desired);
+  const cv::Mat truth = render(desired);
   const auto mesh = scene_->surface_mesh(0.05);
   struct Result {
     double psnr, coverage;

@@ -10,40 +10,14 @@
 #include "core/render/egl_context.h"
 #include "mocks/camera/sim_camera_source.h"
 #include "mocks/scene/scene_renderer.h"
+#include "tests/support/bench_scene_test.h"
 
 namespace pd {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-class SceneRenderTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    auto gl = render::EglContext::create_headless();
-    ASSERT_TRUE(gl) << gl.error();
-    gl_ = std::move(*gl);
-    scene_ = new mocks::SyntheticScene(mocks::SyntheticScene::workbench());
-    camera_ = geo::CameraIntrinsics::elbow_camera(320, 240);
-    auto r = mocks::SceneRenderer::create(*scene_, camera_);
-    ASSERT_TRUE(r) << r.error();
-    renderer_ = std::move(*r);
-  }
-  static void TearDownTestSuite() {
-    renderer_.reset();
-    gl_.reset();
-    delete scene_;
-  }
-  static cv::Mat render(const geo::Pose& pose) {
-    cv::Mat out;
-    auto r = renderer_->render(pose, out);
-    EXPECT_TRUE(r) << r.error();
-    return out;
-  }
-  static inline std::unique_ptr<render::EglContext> gl_;
-  static inline std::unique_ptr<mocks::SceneRenderer> renderer_;
-  static inline mocks::SyntheticScene* scene_ = nullptr;
-  static inline geo::CameraIntrinsics camera_;
-};
+using SceneRenderTest = test::BenchSceneTest<320, 240>;
 
 TEST_F(SceneRenderTest, LetterCardsAppearWhereTheDistortedCameraModelProjectsThem) {
   ASSERT_EQ(scene_->targets.size(), 4u);

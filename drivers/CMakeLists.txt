@@ -2,6 +2,7 @@
 # transmission), nothing of core or mocks.
 add_library(pd_drivers STATIC
   camera/camera_driver.cpp
+  camera/jpeg_codec.cpp
   camera/camera_connection.cpp
   wam/wam_config.cpp
   wam/wam_model.cpp

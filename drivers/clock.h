@@ -29,6 +29,18 @@ class SteadyClock final : public Clock {
   void sleep_until(TimePoint t) override { std::this_thread::sleep_until(t); }
 };
 
+// The steady clock shifted by a fixed amount: a site whose clock disagrees with the other's
+// (the two sites' clocks are never synchronised; tests and `--clock-offset` inject this).
+class OffsetClock final : public Clock {
+ public:
+  explicit OffsetClock(Duration offset) : offset_(offset) {}
+  TimePoint now() const override { return Clock_t::now() + offset_; }
+  void sleep_until(TimePoint t) override { std::this_thread::sleep_until(t - offset_); }
+
+ private:
+  Duration offset_;
+};
+
 // Advanced only by its owner; sleeping jumps ahead (single-threaded simulation).
 class SimClock final : public Clock {
  public:

@@ -15,6 +15,7 @@ PACKAGES=(
   libcgal-dev
   libhidapi-dev
   libturbojpeg0-dev
+  libzmq3-dev cppzmq-dev
   libceres-dev zlib1g-dev
   qemu-system-x86 busybox-static kmod cpio iproute2
 )

@@ -145,3 +145,9 @@ target_link_libraries(pd_test_motion_camera PUBLIC pd_sim)
 
 set(PD_TEST_LIBS pd_test_motion_camera)
 pd_test(recon_sim_test integration/recon_sim_test.cpp)
+
+# The network link on loopback (CURVE, ZAP, handshake, order, clocks, congestion, outage).
+add_library(pd_test_tcp_proxy STATIC support/tcp_proxy.cpp)
+target_include_directories(pd_test_tcp_proxy PUBLIC ${PROJECT_SOURCE_DIR})
+set(PD_TEST_LIBS pd_link_net pd_test_tcp_proxy PkgConfig::ZMQ)
+pd_test(network_link_test integration/network_link_test.cpp)

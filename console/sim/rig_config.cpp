@@ -1,5 +1,6 @@
 #include "console/sim/rig_config.h"
 
+#include <cmath>
 #include <fstream>
 #include <numbers>
 #include <set>
@@ -104,7 +105,7 @@ nlohmann::json to_json(const RigConfig& c) {
             {"home", {{"eye_m", vec(c.home_eye_m)}, {"target_m", vec(c.home_target_m)}}}}},
           {"camera", {{"fps", c.camera_fps}, {"noise_sigma", c.camera_noise_sigma}, {"blur_sigma_px", c.camera_blur_sigma_px}}},
           {"teleop", {{"translation_scale", c.teleop_translation_scale}, {"rotation_scale", c.teleop_rotation_scale}}},
-          {"link", {{"up_share", c.link_up_share}}},
+          {"link", {{"up_share", c.link_up_share}, {"jpeg_quality", c.link_jpeg_quality}}},
           {"predict", {{"plane_depth_fraction_of_reach", c.plane_depth_fraction_of_reach}}},
           {"recon",
            {{"enabled", c.recon_enabled},
@@ -157,6 +158,10 @@ std::expected<RigConfig, std::string> read(const nlohmann::json& j) {
     auto l = root.object("link");
     PD_TRY(l);
     PD_TRY(l->number("up_share", c.link_up_share, 0.0, 1.0));
+    double q = c.link_jpeg_quality;
+    PD_TRY(l->number("jpeg_quality", q, 0.0, 100.0));
+    if (q != std::floor(q)) return std::unexpected(fmt::format("link.jpeg_quality: {} is not a whole number", q));
+    c.link_jpeg_quality = static_cast<int>(q);
     PD_TRY(l->no_unknown_keys());
   }
   {

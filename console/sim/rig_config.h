@@ -29,6 +29,7 @@ struct RigConfig {
   double teleop_translation_scale = 4.0;
   double teleop_rotation_scale = 1.0;
   double link_up_share = 0.5;        // operator -> remote share of the round trip
+  int link_jpeg_quality = 80;        // video frames on the link (80: 12 Mbit/s at 640x480, 30 Hz); 0: raw RGB
   double plane_depth_fraction_of_reach = 0.8;
   // The reconstruction at the remote site, and how wrong the arm's idea of its camera pose is.
   bool recon_enabled = true;

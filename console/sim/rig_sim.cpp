@@ -161,6 +161,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   link::SimLink link(clock, {o.delay_s, o.rig.link_up_share, o.jitter_s, o.loss}, o.seed);
   site::RemoteConfig remote_config;
   remote_config.camera = camera;
+  remote_config.jpeg_quality = o.rig.link_jpeg_quality;
   site::RemoteSite remote(clock, wam, camera_driver, kin, link.remote_end(), remote_config);
 
   // The reconstruction at the remote site, on each frame with the arm's (noisy) idea of the

@@ -20,8 +20,9 @@ struct ReceivedFrame {
   cv::Mat rgb;                         // as captured (distorted)
   geo::CameraIntrinsics intrinsics;
   geo::Pose T_world_camera;            // at capture
-  TimePoint capture_time{};
+  TimePoint capture_time{};            // the remote site's clock
   uint32_t sequence = 0;
+  std::optional<TimePoint> local_capture_time;   // capture_time in this site's clock, once the link knows the offset
 };
 
 enum class Mode { Delayed, Plane, Structure, Model };

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/link/codec.h"
+#include "core/link/frame_codec.h"
 
 namespace pd::site {
 
@@ -78,16 +79,17 @@ void OperatorSite::receive() {
     if (!e.has_frame()) continue;
     const auto& f = e.frame();
     const geo::CameraIntrinsics k = link::from_msg(f.intrinsics());
-    const size_t expected = static_cast<size_t>(k.width) * k.height * 3;
     const bool intrinsics_ok = std::isfinite(k.fx) && std::isfinite(k.fy) && k.fx > 0 && k.fy > 0 &&
                                std::isfinite(k.cx) && std::isfinite(k.cy) && std::abs(k.k1) < 10 &&
                                std::abs(k.k2) < 10 && std::abs(k.k3) < 10 && std::abs(k.p1) < 1 && std::abs(k.p2) < 1;
-    if (f.encoding() != link::msg::CameraFrame::RAW_RGB8 || k.width <= 0 || k.height <= 0 || k.width > 8192 ||
-        k.height > 8192 || f.data().size() != expected || !intrinsics_ok) {
+    if (!intrinsics_ok) {
       ++counters_.frames_rejected;
-      last_error_ = fmt::format("frame {}: {} bytes for {}x{} RGB, encoding {}{}", f.sequence(), f.data().size(),
-                                k.width, k.height, static_cast<int>(f.encoding()),
-                                intrinsics_ok ? "" : ", implausible intrinsics");
+      last_error_ = fmt::format("frame {}: implausible intrinsics", f.sequence());
+      continue;
+    }
+    if (auto px = link::frame_pixels(f, pixels_); !px) {
+      ++counters_.frames_rejected;
+      last_error_ = px.error();
       continue;
     }
     // Newer means captured later: a restarted camera starts its sequence again.
@@ -97,10 +99,11 @@ void OperatorSite::receive() {
     }
     predict::ReceivedFrame r;
     r.rgb.create(k.height, k.width, CV_8UC3);
-    std::memcpy(r.rgb.data, f.data().data(), expected);
+    std::memcpy(r.rgb.data, pixels_.data(), pixels_.size());
     r.intrinsics = k;
     r.T_world_camera = link::from_msg(f.camera_pose());
     r.capture_time = link::from_ns(f.capture_time_ns());
+    if (const auto local = link_.peer_to_local_ns(f.capture_time_ns())) r.local_capture_time = link::from_ns(*local);
     r.sequence = f.sequence();
     newest_ = std::move(r);
     ++counters_.frames_received;

@@ -41,6 +41,8 @@ class OperatorSite {
   const OperatorCounters& counters() const { return counters_; }
   const std::string& last_error() const { return last_error_; }
   TimePoint last_master_time() const { return last_master_time_; }
+  // Whether the remote site is connected (a network link knows; the simulated one always is).
+  bool link_up() const { return link_.peer_present(); }
 
  private:
   Clock& clock_;
@@ -55,6 +57,7 @@ class OperatorSite {
   TimePoint rate_time_{};
   std::optional<TimePoint> last_tick_;
   std::optional<predict::ReceivedFrame> newest_;
+  std::vector<uint8_t> pixels_;   // decoded frame, reused
   OperatorCounters counters_;
   std::string last_error_;
 };

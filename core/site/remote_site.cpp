@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "core/link/codec.h"
+#include "core/link/frame_codec.h"
 
 namespace pd::site {
 
@@ -28,13 +29,21 @@ std::expected<void, std::string> RemoteSite::start() {
   target_ = here;
   q_cmd_prev_ = s.q;
   qd_cmd_prev_.assign(s.q.size(), 0.0);
-  history_.emplace_back(s.time, s.q);
+  {
+    std::lock_guard lock(history_mutex_);
+    history_.emplace_back(s.time, s.q);
+  }
   last_command_time_ = clock_.now();
   return {};
 }
 
 void RemoteSite::take_commands() {
   for (auto& e : link_.receive()) {
+    // A new operator session (a restarted console) numbers its commands from 1 again.
+    if (e.has_hello() && e.session() != operator_session_) {
+      operator_session_ = e.session();
+      last_sequence_ = 0;
+    }
     if (!e.has_command()) continue;
     const auto& c = e.command();
     // A long silence then a low sequence number is a restarted operator site, not a replay.
@@ -55,13 +64,25 @@ void RemoteSite::take_commands() {
     last_sequence_ = c.sequence();
     ++counters_.commands;
     last_command_time_ = clock_.now();
-    if (!c.clutch()) target_ = link::from_msg(m);
+    if (!c.clutch() && link_.peer_present()) target_ = link::from_msg(m);
   }
 }
 
 void RemoteSite::control_tick(double dt) {
   take_commands();
   const TimePoint now = clock_.now();
+  // The operator's connection dropped (its process died, the network went): stop at once,
+  // where the arm is, and stay until it is back and commands again.
+  if (!link_.peer_present()) {
+    if (!holding_for_peer_) {
+      ++counters_.peer_holds;
+      limiter_.reset(limiter_.pose());
+    }
+    holding_for_peer_ = true;
+    target_ = limiter_.pose();
+  } else {
+    holding_for_peer_ = false;
+  }
   // A silent operator link means nobody is watching: stop where we are.
   if (now - last_command_time_ > config_.command_timeout) target_ = limiter_.pose();
   const geo::Pose& pose = limiter_.step(target_, dt);
@@ -92,8 +113,11 @@ void RemoteSite::control_tick(double dt) {
     return;
   }
   if (s->stale) return;   // no new measurement: nothing to record or report
-  history_.emplace_back(s->time, s->q);
-  while (history_.size() > 2 && history_.front().first < now - std::chrono::seconds(1)) history_.pop_front();
+  {
+    std::lock_guard lock(history_mutex_);
+    history_.emplace_back(s->time, s->q);
+    while (history_.size() > 2 && history_.front().first < now - std::chrono::seconds(1)) history_.pop_front();
+  }
 
   if (now >= next_arm_state_) {
     next_arm_state_ = now + config_.arm_state_period;
@@ -112,6 +136,7 @@ void RemoteSite::control_tick(double dt) {
 }
 
 std::optional<geo::Pose> RemoteSite::camera_pose_at(TimePoint t) const {
+  std::lock_guard lock(history_mutex_);
   if (history_.empty()) return std::nullopt;
   if (t <= history_.front().first) return kin_.camera_pose(history_.front().second);
   for (size_t i = 1; i < history_.size(); ++i) {
@@ -145,8 +170,13 @@ void RemoteSite::camera_tick() {
   m->set_capture_time_ns(link::to_ns(frame.capture_time));
   *m->mutable_camera_pose() = link::to_msg(*pose);
   *m->mutable_intrinsics() = link::to_msg(config_.camera);
-  m->set_encoding(link::msg::CameraFrame::RAW_RGB8);
-  m->set_data(frame.image.pixels.data(), frame.image.pixels.size());
+  if (auto r = link::set_frame_pixels(*m, frame.image.pixels, frame.image.width, frame.image.height,
+                                      frame.image.channels == 3 ? config_.jpeg_quality : 0);
+      !r) {
+    ++counters_.encode_errors;
+    last_error_ = r.error();
+    return;
+  }
   link_.send(std::move(e));
   ++counters_.frames_sent;
 }

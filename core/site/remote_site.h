@@ -2,8 +2,10 @@
 // The remote site (the robot computer): takes the operator's desired camera poses from the
 // link, limits their speed, solves the arm's kinematics and drives the arm; stamps every
 // camera frame with the pose it was taken from and sends it to the operator.
+// control_tick() and camera_tick() may run on two threads (the arm's and the camera's).
 #include <deque>
 #include <functional>
+#include <mutex>
 #include <optional>
 
 #include "core/geometry/arm_kinematics.h"
@@ -24,6 +26,7 @@ struct RemoteConfig {
   // How long before its timestamp a frame was exposed (a camera that stamps the end of the
   // frame, a known exposure delay): the pose is taken at capture_time - camera_latency.
   Duration camera_latency{};
+  int jpeg_quality = 80;   // frames on the link; 0: raw RGB
 };
 
 struct RemoteCounters {
@@ -35,6 +38,8 @@ struct RemoteCounters {
   uint64_t camera_errors = 0;
   uint64_t arm_errors = 0;
   uint64_t link_errors = 0;
+  uint64_t peer_holds = 0;       // the operator went away: the arm was stopped where it was
+  uint64_t encode_errors = 0;
 };
 
 class RemoteSite {
@@ -69,7 +74,10 @@ class RemoteSite {
   uint64_t last_sequence_ = 0;
   TimePoint last_command_time_{};
   std::vector<double> q_cmd_prev_, qd_cmd_prev_;
+  mutable std::mutex history_mutex_;   // the control thread writes, the camera thread reads
   std::deque<std::pair<TimePoint, std::vector<double>>> history_;
+  bool holding_for_peer_ = false;
+  uint64_t operator_session_ = 0;
   TimePoint next_arm_state_{};
   RemoteCounters counters_;
   std::string last_error_;

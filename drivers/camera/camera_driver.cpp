@@ -3,7 +3,8 @@
 #include <algorithm>
 
 #include <fmt/format.h>
-#include <turbojpeg.h>
+
+#include "drivers/camera/jpeg_codec.h"
 
 namespace pd::drivers {
 namespace {
@@ -41,34 +42,12 @@ int bytes_per_pixel(PixelFormat f) {
   return 0;
 }
 
-// One decompressor per thread: tjInitDecompress allocates, frames come at 30 Hz per camera.
-tjhandle decompressor() {
-  struct Handle {
-    tjhandle h = tjInitDecompress();
-    ~Handle() {
-      if (h) tjDestroy(h);
-    }
-  };
-  thread_local Handle handle;
-  return handle.h;
-}
-
 // MJPEG as UVC cameras send it. libjpeg-turbo fills in the standard Huffman tables when a
 // frame omits them (UVC's MJPEG does), so such frames decode as they are.
 std::expected<Image, std::string> decode_mjpeg(const FrameBuffer& b) {
-  tjhandle h = decompressor();
-  if (!h) return std::unexpected(std::string("libturbojpeg: cannot create a decompressor"));
-  if (b.bytes.size() < 4 || b.bytes[0] != 0xFF || b.bytes[1] != 0xD8)
-    return std::unexpected(fmt::format("frame {}: {} bytes without a JPEG start marker", b.sequence, b.bytes.size()));
-  int w = 0, hgt = 0, subsamp = 0, colorspace = 0;
-  if (tjDecompressHeader3(h, b.bytes.data(), b.bytes.size(), &w, &hgt, &subsamp, &colorspace) != 0)
-    return std::unexpected(fmt::format("frame {}: JPEG header: {}", b.sequence, tjGetErrorStr2(h)));
-  if (w != b.width || hgt != b.height)
-    return std::unexpected(fmt::format("frame {}: the JPEG is {}x{}, the stream {}x{}", b.sequence, w, hgt, b.width, b.height));
-  Image img{w, hgt, 3, std::vector<uint8_t>(static_cast<size_t>(w) * hgt * 3)};
-  // A warning (a truncated or corrupt entropy stream) still leaves a damaged picture: drop it.
-  if (tjDecompress2(h, b.bytes.data(), b.bytes.size(), img.pixels.data(), w, 0, hgt, TJPF_RGB, 0) != 0)
-    return std::unexpected(fmt::format("frame {}: JPEG data: {}", b.sequence, tjGetErrorStr2(h)));
+  Image img{b.width, b.height, 3, {}};
+  if (auto r = decode_jpeg(b.bytes, b.width, b.height, img.pixels, fmt::format("frame {}", b.sequence)); !r)
+    return std::unexpected(r.error());
   return img;
 }
 

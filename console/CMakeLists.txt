@@ -12,6 +12,9 @@ add_library(pd_sim STATIC
   sim/standard_motion.cpp
   sim/scripted_operator.cpp
   sim/rig_sim.cpp
+  sim/mock_remote_rig.cpp
+  sim/mock_operator_rig.cpp
+  sim/view_scoring.cpp
   sim/metrics_writer.cpp
   sim/recon_evaluation.cpp
   sim/kinematic_noise.cpp
@@ -29,5 +32,13 @@ target_link_libraries(pd-mockd PRIVATE pd_cli pd_linux_backends pd_mocks)
 
 # pd-diag: the same tools on the real bus (SocketCAN) and on the simulated WAM.
 add_executable(pd-diag diag/pd_diag_main.cpp diag/diag_bus.cpp diag/can_tool.cpp diag/wam_tool.cpp
-  diag/hid_tool.cpp diag/diag_hid.cpp diag/camera_tool.cpp)
-target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks pd_master_config pd_sim pd_calib)
+  diag/hid_tool.cpp diag/diag_hid.cpp diag/camera_tool.cpp diag/keygen_tool.cpp)
+target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks pd_master_config pd_sim pd_calib pd_link_net)
+
+# The two sites as two programs over the network link (ZeroMQ, CURVE).
+add_library(pd_link_flags STATIC common/link_flags.cpp)
+target_link_libraries(pd_link_flags PUBLIC pd_cli pd_link_net)
+add_executable(pd-remote remote/pd_remote_main.cpp)
+target_link_libraries(pd-remote PRIVATE pd_sim pd_link_flags)
+add_executable(pd-console operator/pd_console_main.cpp)
+target_link_libraries(pd-console PRIVATE pd_sim pd_link_flags)

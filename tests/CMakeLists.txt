@@ -151,3 +151,27 @@ add_library(pd_test_tcp_proxy STATIC support/tcp_proxy.cpp)
 target_include_directories(pd_test_tcp_proxy PUBLIC ${PROJECT_SOURCE_DIR})
 set(PD_TEST_LIBS pd_link_net pd_test_tcp_proxy PkgConfig::ZMQ)
 pd_test(network_link_test integration/network_link_test.cpp)
+
+# pd-remote and pd-console as two processes on loopback (each test starts its own; they
+# measure timing, so nothing else runs beside them).
+add_executable(two_sites_test integration/two_sites_test.cpp)
+target_link_libraries(two_sites_test PRIVATE GTest::gtest_main pd_test_tcp_proxy fmt::fmt nlohmann_json::nlohmann_json)
+target_compile_definitions(two_sites_test PRIVATE PD_SIM="$<TARGET_FILE:pd-sim>" PD_REMOTE="$<TARGET_FILE:pd-remote>"
+  PD_CONSOLE="$<TARGET_FILE:pd-console>" PD_DIAG="$<TARGET_FILE:pd-diag>")
+add_dependencies(two_sites_test pd-sim pd-remote pd-console pd-diag)
+gtest_discover_tests(two_sites_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+# pd-remote, pd-console and pd-diag keygen: usage errors exit 2 naming the flag.
+add_test(NAME pd_remote_cli_needs_a_key COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-remote>
+  -DARGS=--allow\;x.pub -DEXPECT_RC=2 -DEXPECT_TEXT=--key -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_remote_cli_bad_key_file COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-remote>
+  -DARGS=--key\;/nonexistent/remote.key\;--allow\;x.pub -DEXPECT_RC=2 -DEXPECT_TEXT=/nonexistent/remote.key -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_remote_cli_bad_delay COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-remote>
+  -DARGS=--add-delay\;soon -DEXPECT_RC=2 -DEXPECT_TEXT=--add-delay -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_console_cli_needs_the_server_key COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-console>
+  -DARGS=--key\;/nonexistent/console.key -DEXPECT_RC=2 -DEXPECT_TEXT=--key -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_console_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-console>
+  -DARGS=--teleport -DEXPECT_RC=2 -DEXPECT_TEXT=--teleport -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_console_cli_help COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-console>
+  -DARGS=--help -DEXPECT_RC=0 -DEXPECT_STDOUT=--server-key -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_diag_keygen_needs_a_base COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
+  -DARGS=keygen -DEXPECT_RC=2 -DEXPECT_TEXT=BASE -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)

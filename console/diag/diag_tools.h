@@ -10,6 +10,7 @@ int can_tool(const std::vector<std::string>& args);
 int wam_tool(const std::vector<std::string>& args);
 int hid_tool(const std::vector<std::string>& args);
 int camera_tool(const std::vector<std::string>& args);
+int keygen_tool(const std::vector<std::string>& args);
 
 constexpr const char* kCanUsage =
     "  can decode [--json]            candump log lines on stdin -> decoded puck traffic (from, to,\n"
@@ -55,5 +56,9 @@ constexpr const char* kCameraUsage =
     "  camera handeye POSES            T_elbow_camera from lines of arm and board poses\n"
     "                                 (x y z rx ry rz each: metres, rotation vector) and its residual\n"
     "  camera udev-rule DEVICE        a udev rule naming this USB camera /dev/pd-camera (group video)\n";
+constexpr const char* kKeygenUsage =
+    "  keygen BASE [--force] [--print]\n"
+    "                                 a CURVE key pair for the link: BASE.key (secret, mode 0600) and\n"
+    "                                 BASE.pub (give it to the other site); --print: the public key\n";
 
 }  // namespace pd::diag

@@ -13,8 +13,9 @@
 
 int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 1, argv + argc);
-  const std::string usage = fmt::format("usage: pd-diag TOOL COMMAND [flags] [args]\n{}{}{}{}\nflags:\n  {}  {}",
+  const std::string usage = fmt::format("usage: pd-diag TOOL COMMAND [flags] [args]\n{}{}{}{}{}\nflags:\n  {}  {}",
                                         pd::diag::kCanUsage, pd::diag::kWamUsage, pd::diag::kHidUsage, pd::diag::kCameraUsage,
+                                        pd::diag::kKeygenUsage,
                                         pd::diag::kBusHelp, pd::diag::kHidBackendHelp);
   if (args.empty() || args[0] == "--help" || args[0] == "help") {
     fmt::print(args.empty() ? stderr : stdout, "{}", usage);
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
   if (args[0] == "wam") return pd::diag::wam_tool(rest);
   if (args[0] == "hid") return pd::diag::hid_tool(rest);
   if (args[0] == "camera") return pd::diag::camera_tool(rest);
-  fmt::print(stderr, "pd-diag: '{}': unknown tool (can, wam, hid or camera; see pd-diag --help)\n", args[0]);
+  if (args[0] == "keygen") return pd::diag::keygen_tool(rest);
+  fmt::print(stderr, "pd-diag: '{}': unknown tool (can, wam, hid, camera or keygen; see pd-diag --help)\n", args[0]);
   return 2;
 }

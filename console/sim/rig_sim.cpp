@@ -13,6 +13,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "console/sim/kinematic_noise.h"
+#include "console/sim/mock_operator_rig.h"
+#include "console/sim/mock_remote_rig.h"
+#include "console/sim/view_scoring.h"
 #include "console/sim/recon_evaluation.h"
 #include "console/sim/scripted_operator.h"
 #include "firmware_iface/candump.h"
@@ -85,16 +88,6 @@ double ms_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
 
-void score(ModeScores& s, const cv::Mat& img, const cv::Mat& truth, bool moving) {
-  const double p = predict::psnr_db(img, truth), q = predict::ssim(img, truth);
-  s.psnr.push_back(p);
-  s.ssim.push_back(q);
-  if (moving) {
-    s.psnr_moving.push_back(p);
-    s.ssim_moving.push_back(q);
-  }
-}
-
 }  // namespace
 
 std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const Progress& progress) {
@@ -123,40 +116,26 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   auto gl = render::EglContext::create_headless();
   if (!gl) return std::unexpected(gl.error());
   result.renderer = fmt::format("{} ({})", (*gl)->renderer(), (*gl)->platform());
-  const auto scene = mocks::SyntheticScene::workbench();
-  const geo::CameraIntrinsics camera = geo::CameraIntrinsics::elbow_camera(o.width, o.height);
-  auto renderer = mocks::SceneRenderer::create(scene, camera);
-  if (!renderer) return std::unexpected(renderer.error());
-  (*renderer)->set_blur(o.rig.camera_blur_sigma_px);
-
-  // The arm: a 6-DOF camera carrier on simulated pucks, camera on the last link.
-  const geo::GantryKinematics kin(o.rig.hand_eye(), o.rig.reach_m);
-  const geo::Pose home = o.rig.home();
-  const auto q_home = kin.solve(home, std::vector<double>(6, 0.0));
-  auto arm_config = drivers::WamConfig::carrier6();
-  // The driver limits the camera's speed through the same kinematics the remote site uses.
-  arm_config.camera_pose = [&kin](const Eigen::VectorXd& q) {
-    return kin.camera_pose(std::span<const double>(q.data(), static_cast<size_t>(q.size())));
-  };
-  for (int j = 0; q_home && j < 6; ++j)
-    if ((*q_home)[j] < arm_config.joint_min[j] || (*q_home)[j] > arm_config.joint_max[j])
-      return std::unexpected(fmt::format("arm.home: joint {} would be at {:.3f}, outside [{}, {}] (move home_eye_m)",
-                                         j + 1, (*q_home)[j], arm_config.joint_min[j], arm_config.joint_max[j]));
-  if (!q_home) return std::unexpected(std::string("arm.home: the home camera pose is out of the arm's reach"));
-  mocks::SimArm arm(mocks::SimArmSpec::carrier6(*q_home), &clock);
-  drivers::WamDriver wam(arm.bus(), clock, arm_config);
-
-  // What the camera truly saw from, by capture time: the truth the reconstruction is scored on.
+  // The remote's mock hardware. What the camera truly saw from, by capture time: the truth
+  // the reconstruction is scored on.
   std::deque<std::pair<TimePoint, geo::Pose>> truth_at_capture;
-  mocks::SimCameraSource camera_source(clock, **renderer,
-                                       [&] {
-                                         const geo::Pose p = kin.camera_pose(arm.q());
-                                         truth_at_capture.emplace_back(clock.now(), p);
-                                         if (truth_at_capture.size() > 256) truth_at_capture.pop_front();
-                                         return p;
-                                       },
-                                       {o.rig.camera_fps, o.rig.camera_noise_sigma, o.seed});
-  drivers::CameraDriver camera_driver(camera_source, 0);
+  MockRemoteRig* rig_ptr = nullptr;
+  auto rig = MockRemoteRig::create(o.rig, clock, o.width, o.height, o.seed, [&] {
+    const geo::Pose p = rig_ptr->true_camera_pose();
+    truth_at_capture.emplace_back(clock.now(), p);
+    if (truth_at_capture.size() > 256) truth_at_capture.pop_front();
+    return p;
+  });
+  if (!rig) return std::unexpected(rig.error());
+  rig_ptr = rig->get();
+  const auto& scene = (*rig)->scene;
+  const geo::CameraIntrinsics camera = (*rig)->camera;
+  const geo::GantryKinematics& kin = (*rig)->kinematics;
+  const geo::Pose home = o.rig.home();
+  mocks::SimArm& arm = *(*rig)->arm;
+  drivers::WamDriver& wam = *(*rig)->wam;
+  drivers::CameraDriver& camera_driver = *(*rig)->camera_driver;
+  mocks::SceneRenderer& truth_renderer = *(*rig)->renderer;
 
   link::SimLink link(clock, {o.delay_s, o.rig.link_up_share, o.jitter_s, o.loss}, o.seed);
   site::RemoteConfig remote_config;
@@ -238,22 +217,10 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
   // Waking the pucks takes a while of (simulated) time; the operator arrives after it.
   if (auto r = remote.start(); !r) return std::unexpected("remote site: " + r.error());
 
-  // The operator: the master's encoders start at an arbitrary zero, as after power-up.
-  const TimePoint start = clock.now();
-  teleop::TeleopConfig teleop_config;
-  teleop_config.translation_scale = o.rig.teleop_translation_scale;
-  teleop_config.rotation_scale = o.rig.teleop_rotation_scale;
-  const drivers::PhantomJoints inkwell{0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  const drivers::PhantomJoints hand_home{0.0, 0.25, 0.45, 0.0, 0.0, 0.0};
-  ScriptedOperator human(StandardMotion::make(scene, home), teleop_config, home, start, inkwell, hand_home);
-  const std::array<int32_t, 6> encoder_zero{
-      static_cast<int32_t>(o.seed * 7919 % 20000) - 10000, 1234, -4321, 321, -123, 77};
-  mocks::SimPhantomBridge bridge(clock, [&](TimePoint t) { return human.hand(t); }, encoder_zero);
-  drivers::PhantomCalibration calibration;
-  calibration.inkwell_angles = inkwell;
-  drivers::PhantomDriver master(bridge, clock, calibration);
-
-  site::OperatorSite op(clock, master, link.operator_end(), teleop_config, home);
+  // The operator, arriving once the arm is awake.
+  MockOperatorRig operator_rig(o.rig, scene, clock, clock.now(), o.seed);
+  drivers::PhantomDriver& master = operator_rig.master;
+  site::OperatorSite op(clock, master, link.operator_end(), operator_rig.teleop, home);
   const double plane_depth = o.rig.plane_depth_fraction_of_reach * kin.reach();
   predict::Predictor predictor({plane_depth, 16}, camera);
   // Structure: the newest frame through the carved mesh (one texture slot, new every frame).
@@ -417,10 +384,8 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
                            : shown_mode == predict::Mode::Plane     ? pred.rgb
                                                                     : newest->rgb;
 
-    if (auto r = (*renderer)->render(desired, truth); !r) return std::unexpected("ground truth: " + r.error());
-    const bool moving =
-        (desired.translation() - newest->T_world_camera.translation()).norm() > 0.01 ||
-        geo::rotation_angle(desired.linear(), newest->T_world_camera.linear()) > 1.0 * kDeg;
+    if (auto r = truth_renderer.render(desired, truth); !r) return std::unexpected("ground truth: " + r.error());
+    const bool moving = is_moving(desired, newest->T_world_camera);
     ++result.frames;
     if (moving) ++result.moving_frames;
     score(result.modes["delayed"], newest->rgb, truth, moving);
@@ -498,7 +463,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
       {"master.read_errors", double(mc.read_errors)},
       {"master.reconnects", double(mc.reconnects)},
       {"master.device_faults", double(mc.device_faults)},
-      {"master.unreachable_samples", double(human.unreachable())},
+      {"master.unreachable_samples", double(operator_rig.human.unreachable())},
       {"camera.frames", double(cc.frames)},
       {"camera.dropped", double(cc.dropped)},
       {"link.up.sent", double(link.up.counters().sent)},

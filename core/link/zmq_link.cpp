@@ -226,9 +226,10 @@ LinkStatus ZmqLink::status() const {
   return s;
 }
 
-void ZmqLink::lose_peer(std::string why) {
+void ZmqLink::lose_peer(std::string why, bool connection_dropped) {
   if (status_.state != LinkState::Up && status_.state != LinkState::Handshaking) return;
   status_.state = LinkState::Lost;
+  lost_connection_ = connection_dropped;
   status_.error = std::move(why);
   ++status_.counters.disconnects;
   // Frames queued for a peer that is gone are stale by the time it is back.
@@ -327,7 +328,8 @@ void ZmqLink::run() {
       if ((status_.state == LinkState::Up || status_.state == LinkState::Handshaking) &&
           t - status_.last_heard > config_.peer_timeout)
         lose_peer(fmt::format("nothing heard from the {} for {:.1f} s", role_ == LinkRole::Remote ? "operator" : "remote",
-                              seconds(t - status_.last_heard)));
+                              seconds(t - status_.last_heard)),
+                  false);
     }
     flush_outgoing();
   }
@@ -402,9 +404,9 @@ void ZmqLink::on_monitor_event(uint16_t event, uint32_t value) {
     case ZMQ_EVENT_DISCONNECTED:
       if (role_ == LinkRole::Operator) {
         connected_ = false;
-        lose_peer("the connection to the remote dropped");
+        lose_peer("the connection to the remote dropped", true);
       }
-      else if (static_cast<int>(value) == peer_fd_) lose_peer("the operator's connection dropped");
+      else if (static_cast<int>(value) == peer_fd_) lose_peer("the operator's connection dropped", true);
       break;
     case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:
       if (role_ == LinkRole::Operator) {
@@ -577,8 +579,10 @@ void ZmqLink::on_message(std::string_view from, int fd, std::string_view bytes) 
     ++status_.counters.late;
   }
   status_.last_heard = t_arrival;
-  // Silent for a while, then heard again on the same connection.
-  if (status_.state == LinkState::Lost && (role_ == LinkRole::Remote || connected_)) status_.state = LinkState::Up;
+  // Silent for a while, then heard again on the same connection. (After a disconnection only a
+  // new Hello brings it back: what was read before the connection dropped may still come.)
+  if (status_.state == LinkState::Lost && !lost_connection_ && (role_ == LinkRole::Remote || connected_))
+    status_.state = LinkState::Up;
 
   if (e.has_time_request()) {
     if (role_ != LinkRole::Remote) return;

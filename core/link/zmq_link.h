@@ -138,7 +138,7 @@ class ZmqLink final : public Transport {
   void on_monitor_event(uint16_t event, uint32_t value);
   void on_zap_request();
   void deliver(msg::Envelope e, size_t bytes);
-  void lose_peer(std::string why);
+  void lose_peer(std::string why, bool connection_dropped);
 
   const LinkRole role_;
   const NetworkConfig config_;
@@ -168,6 +168,7 @@ class ZmqLink final : public Transport {
   std::string peer_id_;                 // remote: the operator's routing id
   int peer_fd_ = -1;
   bool connected_ = false;               // operator: a connection is up (the monitor says)
+  bool lost_connection_ = false;         // lost because the connection dropped, not by silence
   TimePoint next_hello_{};
   TimePoint next_time_request_{};
   uint64_t time_request_id_ = 0;

@@ -76,6 +76,11 @@ void OperatorSite::send_command() {
 
 void OperatorSite::receive() {
   for (auto& e : link_.receive()) {
+    // A restarted remote: its clock and its camera's numbering start again.
+    if (e.has_hello_reply() && e.session() != remote_session_) {
+      if (remote_session_ != 0) newest_.reset();
+      remote_session_ = e.session();
+    }
     if (!e.has_frame()) continue;
     const auto& f = e.frame();
     const geo::CameraIntrinsics k = link::from_msg(f.intrinsics());

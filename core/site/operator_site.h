@@ -58,6 +58,7 @@ class OperatorSite {
   std::optional<TimePoint> last_tick_;
   std::optional<predict::ReceivedFrame> newest_;
   std::vector<uint8_t> pixels_;   // decoded frame, reused
+  uint64_t remote_session_ = 0;
   OperatorCounters counters_;
   std::string last_error_;
 };

@@ -58,7 +58,7 @@ void RemoteSite::take_commands() {
     if (!finite || std::abs(qn - 1.0) > 1e-3) {
       // Never let a broken pose reach the limiter (its state would stay broken) or the arm.
       ++counters_.rejected_commands;
-      last_error_ = fmt::format("command {}: desired pose is not a finite rigid pose", c.sequence());
+      set_error(fmt::format("command {}: desired pose is not a finite rigid pose", c.sequence()));
       continue;
     }
     last_sequence_ = c.sequence();
@@ -104,12 +104,12 @@ void RemoteSite::control_tick(double dt) {
   qd_cmd_prev_ = cmd.qd;
   if (auto w = arm_.write(cmd); !w) {
     ++counters_.arm_errors;
-    last_error_ = w.error();
+    set_error(w.error());
   }
   auto s = arm_.cycle();
   if (!s) {
     ++counters_.arm_errors;
-    last_error_ = s.error();
+    set_error(s.error());
     return;
   }
   if (s->stale) return;   // no new measurement: nothing to record or report
@@ -155,7 +155,7 @@ void RemoteSite::camera_tick() {
   auto f = camera_.next(std::chrono::milliseconds(0));
   if (!f) {
     ++counters_.camera_errors;
-    last_error_ = f.error();
+    set_error(f.error());
     return;
   }
   if (!*f) return;
@@ -174,11 +174,21 @@ void RemoteSite::camera_tick() {
                                       frame.image.channels == 3 ? config_.jpeg_quality : 0);
       !r) {
     ++counters_.encode_errors;
-    last_error_ = r.error();
+    set_error(r.error());
     return;
   }
   link_.send(std::move(e));
   ++counters_.frames_sent;
+}
+
+void RemoteSite::set_error(std::string e) {
+  std::lock_guard lock(error_mutex_);
+  last_error_ = std::move(e);
+}
+
+std::string RemoteSite::last_error() const {
+  std::lock_guard lock(error_mutex_);
+  return last_error_;
 }
 
 void RemoteSite::stop() { (void)arm_.deactivate(); }

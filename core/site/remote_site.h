@@ -53,7 +53,7 @@ class RemoteSite {
   void camera_tick();
   void stop();
   const RemoteCounters& counters() const { return counters_; }
-  const std::string& last_error() const { return last_error_; }
+  std::string last_error() const;
   // The camera pose from the measured joint angles at time t (interpolated).
   std::optional<geo::Pose> camera_pose_at(TimePoint t) const;
   // Called with every frame and the kinematic camera pose at its capture, on the camera
@@ -80,6 +80,8 @@ class RemoteSite {
   uint64_t operator_session_ = 0;
   TimePoint next_arm_state_{};
   RemoteCounters counters_;
+  void set_error(std::string e);
+  mutable std::mutex error_mutex_;   // both threads report errors
   std::string last_error_;
   FrameObserver observer_;
 };

@@ -24,3 +24,6 @@ target_link_libraries(recon_bench PRIVATE pd_test_motion_camera benchmark::bench
 
 add_executable(model_render_bench model_render_bench.cpp)
 target_link_libraries(model_render_bench PRIVATE pd_predict pd_mocks)
+
+add_executable(link_bench link_bench.cpp)
+target_link_libraries(link_bench PRIVATE pd_link_net pd_sim)

@@ -207,8 +207,9 @@ TEST(ZmqLink, HandshakesAndCarriesBothWays) {
   ASSERT_EQ(count_if(at_remote, &msg::Envelope::has_hello), 1u) << "the site hears of the new console";
   ASSERT_EQ(count_if(at_remote, &msg::Envelope::has_command), 5u);
   uint64_t expect = 1;
-  for (const auto& e : at_remote)
+  for (const auto& e : at_remote) {
     if (e.has_command()) EXPECT_EQ(e.command().sequence(), expect++);
+  }
   (*remote)->send(arm_state(5));
   const auto at_op = collect(**op, [](const auto& v) { return count_if(v, &msg::Envelope::has_arm_state) == 1; });
   EXPECT_EQ(count_if(at_op, &msg::Envelope::has_arm_state), 1u);

@@ -6,6 +6,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <stdexcept>
 
 namespace pd::test {
@@ -91,6 +92,10 @@ void TcpProxy::run() {
         const int to = it->first == p.fd ? it->second : it->first;
         const ssize_t n = ::read(p.fd, buf, sizeof buf);
         if (n <= 0 || ::write(to, buf, static_cast<size_t>(n)) != n) {
+          if (p.fd == it->first)
+            last_client_close_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::steady_clock::now().time_since_epoch())
+                                        .count();
           ::close(it->first), ::close(it->second);
           pairs_.erase(it);
         }

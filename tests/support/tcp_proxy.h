@@ -19,6 +19,9 @@ class TcpProxy {
   // Resets every connection and refuses new ones until restore().
   void cut();
   void restore();
+  // When a client's connection last closed (steady clock, ns; 0: never): the moment the
+  // other end is told, since the proxy passes the close on at once.
+  int64_t last_client_close_ns() const { return last_client_close_ns_; }
 
  private:
   void run();
@@ -28,7 +31,8 @@ class TcpProxy {
   std::mutex m_;
   int listener_ = -1;
   std::vector<std::pair<int, int>> pairs_;   // client fd, server fd
-  std::atomic<bool> stop_{false}, cut_requested_{false};
+  std::atomic<bool> stop_{false};
+  std::atomic<int64_t> last_client_close_ns_{0};
   std::thread thread_;
 };
 

@@ -1,0 +1,81 @@
+#include "console/common/link_flags.h"
+
+#include <fmt/format.h>
+
+namespace pd::console {
+namespace {
+
+cli::Flag number(const char* name, const char* help, double& target, double lo, double hi) {
+  return {name, true, help, [&target, lo, hi](const std::string& v) -> std::expected<void, std::string> {
+            auto d = cli::parse_double(v, lo, hi);
+            if (!d) return std::unexpected(d.error());
+            target = *d;
+            return {};
+          }};
+}
+
+cli::Flag text(const char* name, const char* help, std::string& target) {
+  return {name, true, help, [&target](const std::string& v) -> std::expected<void, std::string> {
+            if (v.empty()) return std::unexpected(std::string("needs a value"));
+            target = v;
+            return {};
+          }};
+}
+
+}  // namespace
+
+std::vector<cli::Flag> link_flags(LinkFlags& f, link::LinkRole role) {
+  std::vector<cli::Flag> flags;
+  if (role == link::LinkRole::Remote) {
+    flags.push_back(text("listen", "where to accept the console, e.g. tcp://*:5570 (default)", f.endpoint));
+    flags.push_back(text("key", "this site's key pair, FILE.key (pd-diag keygen)", f.key_file));
+    flags.push_back({"allow", true, "an operator's .pub, or a file of operator keys (repeatable)",
+                     [&f](const std::string& v) -> std::expected<void, std::string> {
+                       if (v.empty()) return std::unexpected(std::string("needs a file"));
+                       f.allow_files.push_back(v);
+                       return {};
+                     }});
+  } else {
+    flags.push_back(text("connect", "the remote site, e.g. tcp://robot.local:5570 (default tcp://127.0.0.1:5570)", f.endpoint));
+    flags.push_back(text("key", "this console's key pair, FILE.key (pd-diag keygen)", f.key_file));
+    flags.push_back(text("server-key", "the remote site's public key, FILE.pub", f.server_key_file));
+  }
+  flags.push_back(number("add-delay", "seconds added to every message this site sends (experiments)", f.add_delay_s, 0, 10));
+  flags.push_back(number("jitter", "extra delay, uniform in [0, J] seconds, order kept", f.jitter_s, 0, 5));
+  flags.push_back(number("loss", "probability that a message this site sends is lost", f.loss, 0, 0.9));
+  return flags;
+}
+
+std::expected<link::NetworkConfig, std::string> network_config(const LinkFlags& f, link::LinkRole role,
+                                                               const std::string& program, uint64_t seed) {
+  link::NetworkConfig c;
+  const bool remote = role == link::LinkRole::Remote;
+  c.endpoint = !f.endpoint.empty() ? f.endpoint : remote ? "tcp://*:5570" : "tcp://127.0.0.1:5570";
+  c.program = program;
+  if (f.key_file.empty()) return std::unexpected(std::string("--key: needed (make one with pd-diag keygen BASE)"));
+  auto keys = link::read_keypair(f.key_file);
+  if (!keys) return std::unexpected("--key: " + keys.error());
+  c.keys = *keys;
+  if (remote) {
+    if (f.allow_files.empty())
+      return std::unexpected(std::string("--allow: needed: the operator public keys this remote accepts"));
+    for (const auto& file : f.allow_files) {
+      auto k = link::read_public_keys(file);
+      if (!k) return std::unexpected("--allow: " + k.error());
+      c.allowed_operators.insert(c.allowed_operators.end(), k->begin(), k->end());
+    }
+  } else {
+    if (f.server_key_file.empty()) return std::unexpected(std::string("--server-key: needed: the remote's .pub"));
+    auto k = link::read_public_keys(f.server_key_file);
+    if (!k) return std::unexpected("--server-key: " + k.error());
+    if (k->size() != 1) return std::unexpected(fmt::format("--server-key: {} holds {} keys, expected one", f.server_key_file, k->size()));
+    c.server_public_key = k->front();
+  }
+  c.impairment.delay = from_seconds(f.add_delay_s);
+  c.impairment.jitter = from_seconds(f.jitter_s);
+  c.impairment.loss = f.loss;
+  c.impairment.seed = seed;
+  return c;
+}
+
+}  // namespace pd::console

@@ -1,0 +1,307 @@
+// pd-console: the operator site as its own program: the master, the predictor and the view,
+// connected to pd-remote over the network link. Here the master is the mock Phantom moved by
+// the scripted hand through the standard motion, and the view is written, not shown (the
+// console window is its own program); on the mock rig each view is scored against the truth.
+//   pd-console --key console.key --server-key remote.pub [--connect tcp://HOST:5570] [--out DIR]
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "console/common/cli.h"
+#include "console/common/link_flags.h"
+#include "console/sim/metrics_writer.h"
+#include "console/sim/mock_operator_rig.h"
+#include "console/sim/rig_config.h"
+#include "console/sim/statistics.h"
+#include "console/sim/view_scoring.h"
+#include "core/predict/predictor.h"
+#include "core/render/egl_context.h"
+#include "core/site/operator_site.h"
+#include "mocks/scene/scene_renderer.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+
+double ms(pd::Duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace pd;
+  console::LinkFlags lf;
+  sim::SimOptions o;   // the run's figures, in pd-sim's metrics.json form
+  o.out_dir = "pd-console-out";
+  o.delay_s = 0;
+  o.jitter_s = 0;
+  double connect_timeout = 30;
+  bool help = false;
+  std::vector<cli::Flag> flags = console::link_flags(lf, link::LinkRole::Operator);
+  auto number = [](double& target, double lo, double hi) {
+    return [&target, lo, hi](const std::string& v) -> std::expected<void, std::string> {
+      auto d = cli::parse_double(v, lo, hi);
+      if (!d) return std::unexpected(d.error());
+      target = *d;
+      return {};
+    };
+  };
+  flags.insert(flags.end(), {
+      {"duration", true, "seconds of the standard motion, from when the remote answers (default 10)",
+       number(o.duration_s, 0.1, 3600)},
+      {"connect-timeout", true, "seconds to wait for the remote before giving up (default 30)",
+       number(connect_timeout, 0.1, 3600)},
+      {"display-hz", true, "views a second (default 30)", number(o.display_hz, 1, 240)},
+      {"out", true, "output folder: metrics.json and frames/ (default pd-console-out)",
+       [&](const std::string& v) -> std::expected<void, std::string> {
+         if (v.empty()) return std::unexpected(std::string("needs a folder name"));
+         o.out_dir = v;
+         return {};
+       }},
+      {"config", true, "rig configuration, JSON (the same file as pd-remote's)",
+       [&](const std::string& v) -> std::expected<void, std::string> {
+         auto c = sim::load_rig_config(v);
+         if (!c) return std::unexpected(c.error());
+         o.rig = *c;
+         return {};
+       }},
+      {"size", true, "view size WxH, the camera's (default 640x480)",
+       [&](const std::string& v) -> std::expected<void, std::string> {
+         auto s = cli::parse_size(v, 64, 4096);
+         if (!s) return std::unexpected(s.error());
+         o.width = s->first, o.height = s->second;
+         return {};
+       }},
+      {"seed", true, "seed for the master's encoder zero and the link's loss (default 1)",
+       [&](const std::string& v) -> std::expected<void, std::string> {
+         auto s = cli::parse_int(v, 0, INT64_MAX);
+         if (!s) return std::unexpected(s.error());
+         o.seed = static_cast<uint64_t>(*s);
+         return {};
+       }},
+      {"save-frames", false, "write every view: truth | delayed | plane | shown",
+       [&](const std::string&) -> std::expected<void, std::string> {
+         o.save_frames = true;
+         return {};
+       }},
+      {"help", false, "this text",
+       [&](const std::string&) -> std::expected<void, std::string> {
+         help = true;
+         return {};
+       }},
+  });
+  if (auto r = cli::parse(argc, argv, flags); !r) {
+    fmt::print(stderr, "pd-console: {}\n", r.error());
+    return 2;
+  }
+  if (help) {
+    fmt::print("{}", cli::usage("pd-console",
+                                "The operator site: the master (the mock Phantom on the standard motion), the predictor\n"
+                                "and the view, connected to pd-remote. Writes OUT/metrics.json (pd-sim's keys, plus\n"
+                                "`link`) and OUT/frames/*.png, each view scored against the true view.",
+                                flags));
+    return 0;
+  }
+  auto net = console::network_config(lf, link::LinkRole::Operator, "pd-console", o.seed);
+  if (!net) {
+    fmt::print(stderr, "pd-console: {}\n", net.error());
+    return 2;
+  }
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(fs::path(o.out_dir) / "frames", ec);
+  if (ec) {
+    fmt::print(stderr, "pd-console: --out: {}: cannot create: {}\n", o.out_dir, ec.message());
+    return 2;
+  }
+  fs::remove(fs::path(o.out_dir) / "metrics.json", ec);
+
+  SteadyClock clock;
+  auto gl = render::EglContext::create_headless();
+  if (!gl) {
+    fmt::print(stderr, "pd-console: the view's renderer: {}\n", gl.error());
+    return 1;
+  }
+  const auto scene = mocks::SyntheticScene::workbench();
+  const geo::CameraIntrinsics camera = geo::CameraIntrinsics::elbow_camera(o.width, o.height);
+  auto truth_renderer = mocks::SceneRenderer::create(scene, camera);
+  if (!truth_renderer) {
+    fmt::print(stderr, "pd-console: the truth renderer: {}\n", truth_renderer.error());
+    return 1;
+  }
+  (*truth_renderer)->set_blur(o.rig.camera_blur_sigma_px);
+
+  auto link = link::ZmqLink::open(link::LinkRole::Operator, *net, clock);
+  if (!link) {
+    fmt::print(stderr, "pd-console: {}\n", link.error());
+    return 1;
+  }
+  std::signal(SIGINT, [](int) { g_stop = true; });
+  std::signal(SIGTERM, [](int) { g_stop = true; });
+  fmt::print(stderr, "pd-console: connecting to {}\n", net->endpoint);
+  const TimePoint connect_start = clock.now();
+  while (!g_stop && !(*link)->peer_present()) {
+    const auto s = (*link)->status();
+    if (s.state == link::LinkState::Refused) {
+      fmt::print(stderr, "pd-console: the remote refused this console: {}\n", s.error);
+      return 1;
+    }
+    if (clock.now() - connect_start > from_seconds(connect_timeout)) {
+      fmt::print(stderr, "pd-console: no remote answered at {} within {} s{}{} (is pd-remote running, with this "
+                 "console's .pub in its --allow?)\n",
+                 net->endpoint, connect_timeout, s.error.empty() ? "" : ": ", s.error);
+      return 1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  fmt::print(stderr, "pd-console: connected to {} ({})\n", net->endpoint, (*link)->status().peer_program);
+
+  // The operator takes the master now; the motion's script starts with the stylus in the inkwell.
+  const TimePoint start = clock.now();
+  sim::MockOperatorRig mock(o.rig, scene, clock, start, o.seed);
+  std::mutex op_mutex;   // the master thread and the view share the site
+  site::OperatorSite op(clock, mock.master, **link, mock.teleop, o.rig.home());
+  std::thread master_thread([&] {
+    TimePoint next = clock.now();
+    for (uint64_t k = 1; !g_stop; ++k) {
+      // Behind (a loaded machine): skip the missed ticks rather than run them back to back,
+      // which would keep the view waiting for the lock. The driver reads every report due.
+      next = std::max(next + std::chrono::milliseconds(1), clock.now());
+      clock.sleep_until(next);
+      std::lock_guard lock(op_mutex);
+      op.master_tick();
+      if (k % 10 == 0) op.send_command();
+    }
+  });
+
+  const double plane_depth = o.rig.plane_depth_fraction_of_reach * o.rig.reach_m;
+  predict::Predictor predictor({plane_depth, 16}, camera);
+  sim::SimResult result;
+  for (const char* m : {"delayed", "plane", "structure", "model", "shown"}) result.modes[m];
+  result.renderer = fmt::format("{} ({})", (*gl)->renderer(), (*gl)->platform());
+  std::vector<double> frame_age_ms;
+  uint64_t views_link_lost = 0, link_losses = 0;
+  bool was_up = true;
+  cv::Mat truth;
+  const Duration period = from_seconds(1.0 / o.display_hz);
+  const TimePoint end = start + from_seconds(o.duration_s);
+  TimePoint next_view = start;
+  while (!g_stop && clock.now() < end) {
+    next_view += period;
+    clock.sleep_until(next_view);
+    std::optional<predict::ReceivedFrame> newest;
+    geo::Pose desired;
+    bool up;
+    {
+      std::lock_guard lock(op_mutex);
+      op.receive();
+      newest = op.newest_frame();   // shares the pixels: a newer frame gets a new buffer
+      desired = op.desired();       // the pose the operator wants now, as late as possible
+      up = op.link_up();
+    }
+    if (up != was_up) {
+      const auto s = (*link)->status();
+      fmt::print(stderr, "pd-console: link {}{}{}\n", up ? "back" : "lost", s.error.empty() || up ? "" : ": ", up ? "" : s.error);
+      if (!up) ++link_losses;
+      was_up = up;
+    }
+    if (!up) ++views_link_lost;
+    if (!newest) continue;
+    if (newest->local_capture_time) frame_age_ms.push_back(ms(clock.now() - *newest->local_capture_time));
+    const auto t0 = std::chrono::steady_clock::now();
+    const predict::Prediction pred = predictor.predict(*newest, desired);
+    result.predict_ms.push_back(ms(std::chrono::steady_clock::now() - t0));
+    result.render_ms["plane"].push_back(result.predict_ms.back());
+    if (auto r = (*truth_renderer)->render(desired, truth); !r) {
+      fmt::print(stderr, "pd-console: the truth: {}\n", r.error());
+      return 1;
+    }
+    const bool moving = sim::is_moving(desired, newest->T_world_camera);
+    ++result.frames;
+    if (moving) ++result.moving_frames;
+    sim::score(result.modes["delayed"], newest->rgb, truth, moving);
+    sim::score(result.modes["plane"], pred.rgb, truth, moving);
+    // Shown is the plane warp here (no model crosses the link yet): the same scores.
+    result.modes["shown"] = result.modes["plane"];
+    ++result.mode_frames[std::string(predict::mode_name(pred.mode))];
+    if (o.save_frames || result.frames % 30 == 1) {
+      cv::Mat sheet;
+      cv::hconcat(std::vector<cv::Mat>{truth, newest->rgb, pred.rgb}, sheet);
+      cv::cvtColor(sheet, sheet, cv::COLOR_RGB2BGR);
+      const std::string banner = up ? fmt::format("{} | frame age {:.0f} ms", predict::mode_name(pred.mode),
+                                                  frame_age_ms.empty() ? 0.0 : frame_age_ms.back())
+                                    : std::string("LINK LOST: showing the last frame");
+      cv::putText(sheet, banner, {8, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.6, up ? cv::Scalar(0, 255, 255) : cv::Scalar(0, 0, 255), 2);
+      const std::string path = (fs::path(o.out_dir) / "frames" / fmt::format("frame_{:05d}.png", result.frames)).string();
+      if (!cv::imwrite(path, sheet)) {
+        fmt::print(stderr, "pd-console: {}: could not write the PNG (disk full?)\n", path);
+        return 1;
+      }
+      result.saved_frames.push_back(path);
+    }
+  }
+  g_stop = true;
+  master_thread.join();
+
+  const auto s = (*link)->status();
+  const auto& oc = op.counters();
+  const auto mc = mock.master.counters();
+  result.counters = {
+      {"master.reports", double(mc.reports)},
+      {"master.bad_reports", double(mc.bad_reports)},
+      {"master.sequence_gaps", double(mc.sequence_gaps)},
+      {"operator.commands_sent", double(oc.commands_sent)},
+      {"operator.frames_received", double(oc.frames_received)},
+      {"operator.frames_rejected", double(oc.frames_rejected)},
+      {"operator.stale_frames", double(oc.stale_frames)},
+      {"link.up.sent", double(s.counters.sent)},
+      {"link.down.received", double(s.counters.received)},
+      {"link.down.bytes", double(s.counters.bytes_received)},
+      {"display.frames", double(result.frames)},
+  };
+  if (s.clock) o.delay_s = s.clock->rtt_ns / 1e9;
+  auto metrics = sim::metrics_json(o, result);
+  auto opt = [](const std::optional<link::ClockEstimate>& c, auto f) {
+    return c ? nlohmann::json(f(*c)) : nlohmann::json(nullptr);
+  };
+  const double run_s = seconds(clock.now() - start);
+  metrics["link"] = {
+      {"state", std::string(link::link_state_name(s.state))},
+      {"rtt_ms", opt(s.clock, [](const auto& c) { return c.rtt_ns / 1e6; })},
+      {"rtt_min_ms", opt(s.clock, [](const auto& c) { return c.rtt_min_ns / 1e6; })},
+      {"rtt_jitter_ms", opt(s.clock, [](const auto& c) { return c.rtt_jitter_ns / 1e6; })},
+      {"offset_ms", opt(s.clock, [](const auto& c) { return c.offset_ns / 1e6; })},
+      {"offset_bound_ms", opt(s.clock, [](const auto& c) { return c.offset_bound_ns / 1e6; })},
+      {"frame_age_ms_p50", frame_age_ms.empty() ? nlohmann::json(nullptr) : nlohmann::json(sim::percentile(frame_age_ms, 0.5))},
+      {"frame_age_ms_p99", frame_age_ms.empty() ? nlohmann::json(nullptr) : nlohmann::json(sim::percentile(frame_age_ms, 0.99))},
+      {"down_mbit_s", run_s > 0 ? s.counters.bytes_received * 8 / run_s / 1e6 : 0.0},
+      {"up_mbit_s", run_s > 0 ? s.counters.bytes_sent * 8 / run_s / 1e6 : 0.0},
+      {"losses", link_losses},
+      {"views_while_lost", views_link_lost},
+      {"dropped_video", s.counters.dropped_video},
+      {"malformed", s.counters.malformed},
+      {"duplicates", s.counters.duplicates},
+      {"late", s.counters.late},
+      {"gaps", s.counters.gaps},
+      {"disconnects", s.counters.disconnects},
+  };
+  const std::string path = (fs::path(o.out_dir) / "metrics.json").string();
+  if (auto w = sim::write_metrics(path, metrics); !w) {
+    fmt::print(stderr, "pd-console: {} (check that the folder is writable)\n", w.error());
+    return 1;
+  }
+  const auto& m = metrics["modes"];
+  auto fig = [](const nlohmann::json& v) { return v.is_number() ? fmt::format("{:.2f}", v.get<double>()) : "n/a"; };
+  fmt::print("pd-console: {} views ({} moving); delayed PSNR moving {} dB, plane {} dB; rtt {} ms, offset {} ms "
+             "(+-{}), frame age p50 {} ms; down {:.1f} Mbit/s\n",
+             result.frames, result.moving_frames, fig(m["delayed"]["psnr_db_moving"]), fig(m["plane"]["psnr_db_moving"]),
+             fig(metrics["link"]["rtt_ms"]), fig(metrics["link"]["offset_ms"]), fig(metrics["link"]["offset_bound_ms"]),
+             fig(metrics["link"]["frame_age_ms_p50"]), metrics["link"]["down_mbit_s"].get<double>());
+  fmt::print("wrote {}\n", path);
+  return 0;
+}

@@ -132,10 +132,11 @@ set_tests_properties(kernel_vm_reports_a_failing_guest_test PROPERTIES WILL_FAIL
 # libFuzzer targets for the frame, candump and error-frame decoders and the WAM driver's
 # cycle, built with clang (Debian's clang-19) and run for a bounded time.
 set(PD_FUZZ_SECONDS 15 CACHE STRING "seconds each fuzz target runs under ctest")
-add_test(NAME fuzz_frames_candump_wam_driver_and_hid
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz ${PD_FUZZ_SECONDS})
+add_test(NAME fuzz_frames_candump_wam_driver_hid_and_link
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz ${PD_FUZZ_SECONDS}
+    ${CMAKE_BINARY_DIR})
 # COST: start it first, so that its build overlaps the other tests instead of trailing them.
-set_tests_properties(fuzz_frames_candump_wam_driver_and_hid PROPERTIES TIMEOUT 900 COST 10000)
+set_tests_properties(fuzz_frames_candump_wam_driver_hid_and_link PROPERTIES TIMEOUT 900 COST 10000)
 
 set(PD_TEST_LIBS pd_recon)
 pd_test(recon_test unit/recon_test.cpp)

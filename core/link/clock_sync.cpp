@@ -6,6 +6,14 @@
 namespace pd::link {
 
 bool ClockSync::add(const TimeExchange& e) {
+  // Monotonic clocks count nanoseconds since boot: anything near the int64 range is garbage
+  // (and would overflow the sums below).
+  constexpr int64_t kLimit = int64_t{1} << 61;
+  for (int64_t t : {e.t1_ns, e.t2_ns, e.t3_ns, e.t4_ns})
+    if (t > kLimit || t < -kLimit) {
+      ++refused_;
+      return false;
+    }
   if (e.t4_ns < e.t1_ns || e.t3_ns < e.t2_ns || e.round_trip_ns() < 0) {
     ++refused_;
     return false;

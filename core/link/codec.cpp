@@ -1,5 +1,7 @@
 #include "core/link/codec.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 namespace pd::link {
@@ -18,6 +20,12 @@ std::expected<msg::Envelope, std::string> decode(std::string_view bytes) {
     return std::unexpected(fmt::format("link message has schema version {}, this build speaks {}",
                                        e.schema_version(), kSchemaVersion));
   return e;
+}
+
+bool is_rigid_pose(const msg::Pose& m) {
+  const double qn = m.qw() * m.qw() + m.qx() * m.qx() + m.qy() * m.qy() + m.qz() * m.qz();
+  return std::isfinite(m.tx()) && std::isfinite(m.ty()) && std::isfinite(m.tz()) && std::isfinite(qn) &&
+         std::abs(qn - 1.0) <= 1e-3;
 }
 
 msg::Pose to_msg(const geo::Pose& p) {

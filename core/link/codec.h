@@ -16,6 +16,9 @@ std::string encode(const msg::Envelope& e);
 // Refuses bytes that do not parse and envelopes of another schema version, saying which.
 std::expected<msg::Envelope, std::string> decode(std::string_view bytes);
 
+// Finite, with a unit quaternion: what a site may act on (a broken pose must never reach a
+// limiter or the arm).
+bool is_rigid_pose(const msg::Pose& m);
 msg::Pose to_msg(const geo::Pose& p);
 geo::Pose from_msg(const msg::Pose& m);
 msg::Intrinsics to_msg(const geo::CameraIntrinsics& c);

@@ -53,9 +53,7 @@ void RemoteSite::take_commands() {
       continue;
     }
     const auto& m = c.desired_camera();
-    const double qn = m.qw() * m.qw() + m.qx() * m.qx() + m.qy() * m.qy() + m.qz() * m.qz();
-    const bool finite = std::isfinite(m.tx()) && std::isfinite(m.ty()) && std::isfinite(m.tz()) && std::isfinite(qn);
-    if (!finite || std::abs(qn - 1.0) > 1e-3) {
+    if (!link::is_rigid_pose(m)) {
       // Never let a broken pose reach the limiter (its state would stay broken) or the arm.
       ++counters_.rejected_commands;
       set_error(fmt::format("command {}: desired pose is not a finite rigid pose", c.sequence()));

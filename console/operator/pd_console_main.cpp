@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
     }
     if (clock.now() - connect_start > from_seconds(connect_timeout)) {
       fmt::print(stderr, "pd-console: no remote answered at {} within {} s{}{} (is pd-remote running, with this "
-                 "console's .pub in its --allow?)\n",
+                 "console's .pub in its --allow? is --server-key the remote's .pub? a firewall in between?)\n",
                  net->endpoint, connect_timeout, s.error.empty() ? "" : ": ", s.error);
       return 1;
     }

@@ -120,7 +120,9 @@ int main(int argc, char** argv) {
   sim::MockRemoteRig& m = **mock;
   auto link = link::ZmqLink::open(link::LinkRole::Remote, *net, clock);
   if (!link) {
-    fmt::print(stderr, "pd-remote: {} (is another pd-remote running? choose another port with --listen)\n", link.error());
+    const bool bind = link.error().starts_with("bind");
+    fmt::print(stderr, "pd-remote: {}{}\n", link.error(),
+               bind ? " (is another pd-remote running? choose another port with --listen)" : "");
     return 1;
   }
   site::RemoteConfig rc;
@@ -141,7 +143,7 @@ int main(int argc, char** argv) {
              (*link)->endpoint(), net->allowed_operators.size());
 
   // The arm's control cycle at 500 Hz.
-  std::atomic<uint64_t> late_cycles{0};
+  std::atomic<uint64_t> late_cycles{0}, commands{0}, holds{0};   // the control thread's, for the status lines
   std::thread control([&] {
     const Duration period = std::chrono::milliseconds(2);
     TimePoint next = clock.now();
@@ -154,6 +156,8 @@ int main(int argc, char** argv) {
         next = clock.now();   // never try to catch up with a burst of cycles
       }
       remote.control_tick(seconds(period));
+      commands = remote.counters().commands;
+      holds = remote.counters().peer_holds;
       const geo::Pose p = m.true_camera_pose();
       {
         std::lock_guard lock(pose_mutex);
@@ -169,6 +173,7 @@ int main(int argc, char** argv) {
   const TimePoint start = clock.now();
   TimePoint next_status = start + from_seconds(status_every);
   link::LinkState last_state = link::LinkState::Connecting;
+  std::string last_refusal;
   while (!g_stop && (duration <= 0 || clock.now() - start < from_seconds(duration))) {
     remote.camera_tick();
     const auto s = (*link)->status();
@@ -177,11 +182,14 @@ int main(int argc, char** argv) {
                  s.error);
       last_state = s.state;
     }
+    if (s.last_refusal != last_refusal) {   // at once: the person at the remote needs the key to list
+      fmt::print(stderr, "pd-remote: {}\n", s.last_refusal);
+      last_refusal = s.last_refusal;
+    }
     if (status_every > 0 && clock.now() >= next_status) {
       next_status += from_seconds(status_every);
-      const auto& c = remote.counters();
       fmt::print(stderr, "pd-remote: {} commands, {} frames sent, {} holds, link {} (sent {}, dropped video {}, refused keys {})\n",
-                 c.commands, c.frames_sent, c.peer_holds, link::link_state_name(s.state), s.counters.sent,
+                 commands.load(), remote.counters().frames_sent, holds.load(), link::link_state_name(s.state), s.counters.sent,
                  s.counters.dropped_video, s.counters.auth_denied);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));

@@ -23,7 +23,8 @@ std::expected<void, std::string> write_file(const std::string& path, const std::
   if (!overwrite && std::filesystem::exists(path))
     return std::unexpected(fmt::format("{}: exists (give --force to replace it)", path));
   const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, mode);
+  ::unlink(tmp.c_str());   // a left-over from a crash; never write a secret through a link placed there
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, mode);
   if (fd < 0) return std::unexpected(fmt::format("{}: cannot create: {}", tmp, std::strerror(errno)));
   ::fchmod(fd, mode);   // the umask must not widen a secret
   const bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()) && ::fsync(fd) == 0;
@@ -113,6 +114,11 @@ std::expected<void, std::string> write_keypair(const std::string& base, const Cu
 }
 
 std::expected<CurveKeyPair, std::string> read_keypair(const std::string& path) {
+  struct stat st{};
+  if (::stat(path.c_str(), &st) == 0 && (st.st_mode & 077))
+    return std::unexpected(fmt::format("{}: others can read this secret key (mode {:o}): chmod 600 it, or make a new "
+                                       "pair if it may have leaked",
+                                       path, st.st_mode & 0777));
   auto lines = read_lines(path);
   if (!lines) return std::unexpected(lines.error());
   CurveKeyPair k;

@@ -25,6 +25,12 @@ uint64_t random_session() {
   return s;
 }
 
+std::string printable(const std::string& s) {
+  std::string out;
+  for (char c : s.substr(0, 64)) out += (c >= 32 && c < 127) ? c : '?';
+  return out;
+}
+
 std::string z85(const void* key32) {
   std::array<char, 41> out{};
   zmq_z85_encode(out.data(), static_cast<const uint8_t*>(key32), 32);
@@ -61,7 +67,9 @@ ZmqLink::ZmqLink(LinkRole role, NetworkConfig config, const Clock& clock)
 
 std::expected<std::unique_ptr<ZmqLink>, std::string> ZmqLink::open(LinkRole role, NetworkConfig config,
                                                                    const Clock& clock) {
-  if (!zmq_has("curve")) return std::unexpected(std::string("libzmq was built without CURVE: the link cannot be secured"));
+  if (!zmq_has("curve"))
+    return std::unexpected(std::string("libzmq was built without CURVE, so the link cannot be secured: install a libzmq "
+                                       "built with libsodium (Debian's libzmq5 is)"));
   if (!is_z85_key(config.keys.public_key) || !is_z85_key(config.keys.secret_key))
     return std::unexpected(std::string("the link needs this site's CURVE key pair (pd-diag keygen makes one)"));
   if (role == LinkRole::Operator && !is_z85_key(config.server_public_key))
@@ -149,10 +157,18 @@ void ZmqLink::send(msg::Envelope e) {
 void ZmqLink::enqueue_locked(msg::Envelope e, std::string to) {
   const bool handshake = e.has_hello() || e.has_hello_reply();
   const bool video = e.has_frame();
+  // Commands, arm states and clock exchanges mean something only now: stale once the peer is lost.
+  const bool control = e.has_command() || e.has_arm_state() || e.has_time_request() || e.has_time_reply();
   e.set_schema_version(config_.schema_version);
   e.set_session(session_);
   e.set_sequence(++sequence_);
   e.set_send_time_ns(to_ns(clock_.now()));
+  // Nobody to give it to now, and by the time somebody is there it means nothing: a command
+  // played back after an outage would move the arm on what the operator did without video.
+  if (control && status_.state != LinkState::Up) {
+    ++status_.counters.dropped_stale;
+    return;
+  }
   const auto& imp = config_.impairment;
   if (!handshake && imp.loss > 0 && std::uniform_real_distribution<double>(0, 1)(rng_) < imp.loss) {
     ++status_.counters.dropped_loss;
@@ -161,6 +177,8 @@ void ZmqLink::enqueue_locked(msg::Envelope e, std::string to) {
   Outgoing o;
   o.bytes = encode(e);
   o.video = video;
+  o.control = control;
+  o.handshake = handshake;
   o.to = std::move(to);
   const auto now = Clock_t::now();
   Duration extra = imp.delay;
@@ -168,10 +186,16 @@ void ZmqLink::enqueue_locked(msg::Envelope e, std::string to) {
     extra += from_seconds(std::uniform_real_distribution<double>(0, seconds(imp.jitter))(rng_));
   o.release = std::max(last_release_, now + extra);
   last_release_ = o.release;
-  // Congestion: make room by dropping the oldest video frames, never anything else.
+  // Congestion: make room by dropping the oldest video frames, never anything else. Video is
+  // also bounded by count: a frame that waits behind a few newer ones is only latency.
   const size_t size = o.bytes.size();
-  for (auto it = outbox_.begin(); outbox_bytes_ + size > config_.send_queue_bytes && it != outbox_.end();) {
+  // (Frames still inside the added delay are on the simulated wire, not waiting: not counted.)
+  size_t waiting_video = 0;
+  for (const auto& q : outbox_) waiting_video += q.video && q.release <= now ? 1 : 0;
+  for (auto it = outbox_.begin();
+       (outbox_bytes_ + size > config_.send_queue_bytes || waiting_video >= config_.max_queued_video) && it != outbox_.end();) {
     if (it->video) {
+      if (it->release <= now && waiting_video > 0) --waiting_video;
       outbox_bytes_ -= it->bytes.size();
       it = outbox_.erase(it);
       ++status_.counters.dropped_video;
@@ -179,7 +203,7 @@ void ZmqLink::enqueue_locked(msg::Envelope e, std::string to) {
       ++it;
     }
   }
-  if (outbox_bytes_ + size > config_.send_queue_bytes) {
+  if (outbox_bytes_ + size > config_.send_queue_bytes && !handshake) {   // the handshake always gets through
     if (video) ++status_.counters.dropped_video;
     else ++status_.counters.overflow;
     return;
@@ -216,13 +240,15 @@ bool ZmqLink::peer_present() const {
 
 std::optional<int64_t> ZmqLink::peer_to_local_ns(int64_t peer_ns) const {
   std::lock_guard lock(m_);
-  return clock_sync_.to_local_ns(peer_ns);
+  // A reading near the int64 range is garbage, not a time (and would overflow).
+  if (!clock_estimate_ || peer_ns > (int64_t{1} << 61) || peer_ns < -(int64_t{1} << 61)) return std::nullopt;
+  return peer_ns - clock_estimate_->offset_ns;
 }
 
 LinkStatus ZmqLink::status() const {
   std::lock_guard lock(m_);
   LinkStatus s = status_;
-  s.clock = clock_sync_.estimate();
+  s.clock = clock_estimate_;
   return s;
 }
 
@@ -232,12 +258,13 @@ void ZmqLink::lose_peer(std::string why, bool connection_dropped) {
   lost_connection_ = connection_dropped;
   status_.error = std::move(why);
   ++status_.counters.disconnects;
-  // Frames queued for a peer that is gone are stale by the time it is back.
+  // Frames, commands and arm states queued for a peer that is gone are stale by the time it
+  // is back: an operator must never find the arm following commands it gave without video.
   for (auto it = outbox_.begin(); it != outbox_.end();) {
-    if (it->video) {
+    if (it->video || it->control) {
       outbox_bytes_ -= it->bytes.size();
+      ++(it->video ? status_.counters.dropped_video : status_.counters.dropped_stale);
       it = outbox_.erase(it);
-      ++status_.counters.dropped_video;
     } else {
       ++it;
     }
@@ -245,17 +272,31 @@ void ZmqLink::lose_peer(std::string why, bool connection_dropped) {
 }
 
 void ZmqLink::run() {
-  Sockets& s = *sockets_;
   while (!stop_) {
+    try {
+      turn();
+    } catch (const zmq::error_t& e) {
+      if (e.num() == ETERM) return;
+      std::lock_guard lock(m_);
+      ++status_.counters.io_errors;
+      status_.last_io_error = e.what();
+    }
+  }
+}
+
+void ZmqLink::turn() {
+  Sockets& s = *sockets_;
+  {
     const auto now = Clock_t::now();
     Duration timeout = std::chrono::milliseconds(50);
     bool blocked = false;
     {
       std::lock_guard lock(m_);
-      if (!outbox_.empty()) {
-        if (outbox_.front().release > now) timeout = std::min(timeout, outbox_.front().release - now);
-        else blocked = true;   // due but the socket would not take it: wait for room
-      }
+      if (!outbox_.empty() && outbox_.front().release > now)
+        timeout = std::min(timeout, outbox_.front().release - now);
+      // Due, but the socket's queue was full: wait for room. (Holding messages for an absent
+      // peer is not this: the socket would say it has room and the loop would spin.)
+      blocked = socket_full_;
     }
     std::array<zmq::pollitem_t, 4> items{{
         {s.main.handle(), 0, static_cast<short>(ZMQ_POLLIN | (blocked ? ZMQ_POLLOUT : 0)), 0},
@@ -269,8 +310,8 @@ void ZmqLink::run() {
     try {
       zmq::poll(items.data(), role_ == LinkRole::Remote ? 4 : 3, std::chrono::milliseconds(blocked ? std::min(ms, 5L) : ms));
     } catch (const zmq::error_t& e) {
-      if (e.num() == ETERM) return;
-      continue;   // EINTR
+      if (e.num() != EINTR) throw;
+      return;
     }
     if (items[2].revents & ZMQ_POLLIN) {
       uint64_t v;
@@ -299,15 +340,24 @@ void ZmqLink::run() {
         if (!s.main.recv(more, zmq::recv_flags::dontwait)) break;
         parts.push_back(std::move(more));
       }
-      std::lock_guard lock(m_);
       const size_t want = role_ == LinkRole::Remote ? 2 : 1;
-      if (parts.size() != want) {
+      auto& payload = parts.back();
+      msg::Envelope e;
+      // Parsed before taking the lock: a large message must not hold up the sites.
+      const bool parsed = parts.size() == want && e.ParseFromArray(payload.data(), static_cast<int>(payload.size()));
+      const TimePoint arrival = clock_.now();
+      std::lock_guard lock(m_);
+      if (!parsed) {
         ++status_.counters.malformed;
         continue;
       }
-      auto& payload = parts.back();
       const std::string_view from = role_ == LinkRole::Remote ? parts[0].to_string_view() : std::string_view{};
-      on_message(from, payload.get(ZMQ_SRCFD), payload.to_string_view());
+      int fd = -1;
+      try {
+        fd = payload.get(ZMQ_SRCFD);
+      } catch (const zmq::error_t&) {
+      }
+      on_message(from, fd, std::move(e), payload.size(), arrival);
     }
     {
       std::lock_guard lock(m_);
@@ -338,6 +388,7 @@ void ZmqLink::run() {
 void ZmqLink::flush_outgoing() {
   Sockets& s = *sockets_;
   std::unique_lock lock(m_);
+  socket_full_ = false;
   while (!outbox_.empty() && outbox_.front().release <= Clock_t::now()) {
     Outgoing& o = outbox_.front();
     bool sent = false;
@@ -353,15 +404,18 @@ void ZmqLink::flush_outgoing() {
           continue;
         }
         if (o.to.empty() && status_.state == LinkState::Lost) {
-          if (o.video) {   // stale by the time the operator is back
-            ++status_.counters.dropped_video;
+          if (o.video || o.control) {   // stale by the time the operator is back
+            ++(o.video ? status_.counters.dropped_video : status_.counters.dropped_stale);
             outbox_bytes_ -= o.bytes.size();
             outbox_.pop_front();
             continue;
           }
           break;   // the rest waits for the operator to reconnect
         }
-        if (!s.main.send(zmq::buffer(to), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) break;
+        if (!s.main.send(zmq::buffer(to), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
+          socket_full_ = true;
+          break;
+        }
         sent = s.main.send(zmq::buffer(o.bytes), zmq::send_flags::dontwait).has_value();
       } else {
         if (status_.state == LinkState::Refused) {
@@ -380,7 +434,10 @@ void ZmqLink::flush_outgoing() {
       }
       break;
     }
-    if (!sent) break;   // the socket's queue is full (or, operator, not connected): later
+    if (!sent) {   // the socket's queue is full (or, operator, not connected): later
+      socket_full_ = connected_ || role_ == LinkRole::Remote;
+      break;
+    }
     ++status_.counters.sent;
     status_.counters.bytes_sent += o.bytes.size();
     outbox_bytes_ -= o.bytes.size();
@@ -485,15 +542,12 @@ void ZmqLink::deliver(msg::Envelope e, size_t bytes) {
 }
 
 // Called with m_ held.
-void ZmqLink::on_message(std::string_view from, int fd, std::string_view bytes) {
-  const auto t_arrival = clock_.now();
-  msg::Envelope e;
-  if (!e.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
-    ++status_.counters.malformed;
-    return;
-  }
+void ZmqLink::on_message(std::string_view from, int fd, msg::Envelope e, size_t bytes, TimePoint t_arrival) {
   ++status_.counters.received;
-  status_.counters.bytes_received += bytes.size();
+  status_.counters.bytes_received += bytes;
+  // Named in logs: bounded and printable, whatever the peer sent.
+  if (e.has_hello()) e.mutable_hello()->set_program(printable(e.hello().program()));
+  if (e.has_hello_reply()) e.mutable_hello_reply()->set_program(printable(e.hello_reply().program()));
   const bool compatible = e.schema_version() == config_.schema_version;
 
   if (role_ == LinkRole::Remote && e.has_hello()) {
@@ -503,9 +557,22 @@ void ZmqLink::on_message(std::string_view from, int fd, std::string_view bytes) 
     if (!compatible) {
       ++status_.counters.incompatible;
       r->set_accepted(false);
-      r->set_reason(fmt::format("the remote speaks link schema version {}, the console ({}) version {}",
+      r->set_reason(fmt::format("the remote speaks link schema version {}, the console ({}) version {}: run "
+                                "pd-console and pd-remote from matching releases",
                                 config_.schema_version, e.hello().program(), e.schema_version()));
       status_.last_refusal = r->reason();
+      enqueue_locked(std::move(reply), std::string(from));
+      return;
+    }
+    if (status_.state == LinkState::Up && e.session() != peer_session_) {
+      // One operator at a time: two consoles taking the arm from each other would have it
+      // follow each in turn. The other must go (or be lost) first.
+      ++status_.counters.refused_second_operator;
+      r->set_accepted(false);
+      r->set_reason(fmt::format("another console ({}) is in control of this remote; stop it first",
+                                status_.peer_program));
+      status_.last_refusal = fmt::format("refused a second console ({}) while {} is in control", e.hello().program(),
+                                         status_.peer_program);
       enqueue_locked(std::move(reply), std::string(from));
       return;
     }
@@ -514,6 +581,7 @@ void ZmqLink::on_message(std::string_view from, int fd, std::string_view bytes) 
       for (auto it = outbox_.begin(); it != outbox_.end();) {
         if (it->to.empty()) {
           outbox_bytes_ -= it->bytes.size();
+          ++status_.counters.dropped_stale;
           it = outbox_.erase(it);
         } else {
           ++it;
@@ -546,6 +614,7 @@ void ZmqLink::on_message(std::string_view from, int fd, std::string_view bytes) 
       peer_sequence_ = 0;
       seen_window_ = 0;
       clock_sync_.reset();   // a restarted remote: another clock
+      clock_estimate_.reset();
     }
     status_.state = LinkState::Up;
     status_.error.clear();
@@ -562,9 +631,12 @@ void ZmqLink::on_message(std::string_view from, int fd, std::string_view bytes) 
     return;
   }
 
-  // Order within the session.
+  // Order within the session. The handshake is not in it: it goes out ahead of what waited
+  // for the connection, so its number is out of turn by design.
   const uint64_t seq = e.sequence();
-  if (seq > peer_sequence_) {
+  if (e.has_hello() || e.has_hello_reply()) {
+    // (counted as heard, below)
+  } else if (seq > peer_sequence_) {
     if (peer_sequence_ != 0 && seq > peer_sequence_ + 1) status_.counters.gaps += seq - peer_sequence_ - 1;
     const uint64_t shift = seq - peer_sequence_;
     seen_window_ = shift >= 64 ? 1 : (seen_window_ << shift) | 1;
@@ -598,10 +670,13 @@ void ZmqLink::on_message(std::string_view from, int fd, std::string_view bytes) 
   if (e.has_time_reply()) {
     if (role_ != LinkRole::Operator) return;
     const auto& r = e.time_reply();
-    if (clock_sync_.add({r.t1_ns(), r.t2_ns(), r.t3_ns(), to_ns(t_arrival)})) ++status_.counters.time_samples;
+    if (clock_sync_.add({r.t1_ns(), r.t2_ns(), r.t3_ns(), to_ns(t_arrival)})) {
+      ++status_.counters.time_samples;
+      clock_estimate_ = clock_sync_.estimate();   // kept: every frame asks for it
+    }
     return;
   }
-  deliver(std::move(e), bytes.size());
+  deliver(std::move(e), bytes);
 }
 
 }  // namespace pd::link

@@ -66,6 +66,7 @@ struct NetworkConfig {
   Impairment impairment;
   int64_t max_message_bytes = 8 << 20;         // the socket drops a connection that sends more
   size_t send_queue_bytes = 32 << 20;          // beyond this, old video frames are dropped
+  size_t max_queued_video = 4;                 // frames waiting to go; older ones are dropped
   size_t receive_queue_bytes = 64 << 20;
   Duration peer_timeout = std::chrono::milliseconds(1500);   // nothing heard for this long: lost
   Duration time_sync_period = std::chrono::milliseconds(200);
@@ -79,6 +80,9 @@ struct LinkCounters {
   uint64_t dropped_no_peer = 0;  // remote: other messages sent while no operator was there
   uint64_t dropped_loss = 0;     // the impairment's
   uint64_t overflow = 0;         // a command or model update refused: the queue was full of them
+  uint64_t dropped_stale = 0;    // commands, arm states queued when the peer was lost (or a new console came)
+  uint64_t refused_second_operator = 0;   // remote: a console said Hello while another was in control
+  uint64_t io_errors = 0;        // unexpected ZeroMQ errors in the I/O thread (see last_io_error)
   uint64_t malformed = 0;        // did not parse as an envelope, or bad framing
   uint64_t incompatible = 0;     // another schema version (not a Hello)
   uint64_t duplicates = 0;       // a (session, sequence) already received
@@ -98,6 +102,7 @@ struct LinkStatus {
   TimePoint last_heard{};               // this site's clock
   std::string peer_program;
   std::string last_refusal;             // remote: the last peer refused, and why
+  std::string last_io_error;
 };
 
 class ZmqLink final : public Transport {
@@ -126,6 +131,8 @@ class ZmqLink final : public Transport {
     TimePoint release;      // steady clock: when the impairment lets it go
     std::string bytes;
     bool video = false;
+    bool control = false;     // commands, arm states, clock exchanges: stale once the peer is lost
+    bool handshake = false;
     std::string to;         // remote: a routing id, when not the operator's (a refusal)
   };
   ZmqLink(LinkRole role, NetworkConfig config, const Clock& clock);
@@ -133,8 +140,9 @@ class ZmqLink final : public Transport {
   void enqueue_locked(msg::Envelope e, std::string to = {});
   void send_hello_locked();
   void run();
+  void turn();
   void flush_outgoing();
-  void on_message(std::string_view from, int fd, std::string_view bytes);
+  void on_message(std::string_view from, int fd, msg::Envelope e, size_t bytes, TimePoint arrival);
   void on_monitor_event(uint16_t event, uint32_t value);
   void on_zap_request();
   void deliver(msg::Envelope e, size_t bytes);
@@ -161,6 +169,8 @@ class ZmqLink final : public Transport {
   std::mt19937_64 rng_;
   LinkStatus status_;
   ClockSync clock_sync_;
+  std::optional<ClockEstimate> clock_estimate_;
+  bool socket_full_ = false;            // the last flush stopped because the socket would not take more
   // The peer: its session and the order of what it sent.
   uint64_t peer_session_ = 0;
   uint64_t peer_sequence_ = 0;

@@ -64,6 +64,17 @@ void OperatorSite::master_tick() {
 }
 
 void OperatorSite::send_command() {
+  // Without the remote, commands would only queue up and play back later; and until the
+  // remote has said where the arm is, there is nothing to command relative to.
+  const bool up = link_.peer_present();
+  if (!up && anchored_) {
+    anchored_ = false;
+    ++counters_.link_losses;
+  }
+  if (!up || !anchored_) {
+    ++counters_.commands_held;
+    return;
+  }
   link::msg::Envelope e;
   auto* c = e.mutable_command();
   c->set_sequence(++sequence_);
@@ -80,6 +91,11 @@ void OperatorSite::receive() {
     if (e.has_hello_reply() && e.session() != remote_session_) {
       if (remote_session_ != 0) newest_.reset();
       remote_session_ = e.session();
+    }
+    if (e.has_arm_state() && !anchored_ && e.arm_state().has_camera_pose() &&
+        link::is_rigid_pose(e.arm_state().camera_pose()) && link_.peer_present()) {
+      teleop_.reset(link::from_msg(e.arm_state().camera_pose()));
+      anchored_ = true;
     }
     if (!e.has_frame()) continue;
     const auto& f = e.frame();

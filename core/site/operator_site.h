@@ -20,6 +20,8 @@ struct OperatorCounters {
   uint64_t frames_received = 0;
   uint64_t frames_rejected = 0;   // wrong size or encoding
   uint64_t stale_frames = 0;      // older than one already held
+  uint64_t commands_held = 0;     // not sent: no remote, or it has not said where the arm is
+  uint64_t link_losses = 0;
 };
 
 class OperatorSite {
@@ -59,6 +61,7 @@ class OperatorSite {
   std::optional<predict::ReceivedFrame> newest_;
   std::vector<uint8_t> pixels_;   // decoded frame, reused
   uint64_t remote_session_ = 0;
+  bool anchored_ = false;   // teleop starts from the arm's reported pose, after every (re)connection
   OperatorCounters counters_;
   std::string last_error_;
 };

@@ -129,6 +129,7 @@ void RemoteSite::control_tick(double dt) {
                                                                     : "idle");
     a->set_fault(s->fault);
     a->set_last_command_sequence(last_sequence_);
+    *a->mutable_camera_pose() = link::to_msg(kin_.camera_pose(s->q));
     link_.send(std::move(e));
   }
 }

@@ -37,6 +37,12 @@ class TeleopMapping {
   // Forget the anchor: the next unclutched position sample re-anchors where the camera is
   // (after a reconnect the stylus may have moved while nobody was looking).
   void disengage() { engaged_ = false; }
+  // Start again from where the camera is now (the arm's reported pose after a (re)connection):
+  // what the operator did meanwhile, unseen, must not move it.
+  void reset(const geo::Pose& camera) {
+    desired_ = camera;
+    engaged_ = false;
+  }
   // The stylus pose that would command `camera` from the current anchors (the inverse map,
   // for scripted operators and tests).
   geo::Pose stylus_for(const geo::Pose& camera) const;

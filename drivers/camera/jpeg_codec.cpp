@@ -57,7 +57,8 @@ std::expected<void, std::string> decode_jpeg(std::span<const uint8_t> jpeg, int 
   if (w != width || hgt != height)
     return std::unexpected(fmt::format("{}: the JPEG is {}x{}, the stream {}x{}", what, w, hgt, width, height));
   rgb.resize(static_cast<size_t>(width) * height * 3);
-  if (tjDecompress2(h, jpeg.data(), jpeg.size(), rgb.data(), w, 0, hgt, TJPF_RGB, 0) != 0)
+  // A progressive JPEG with thousands of scans costs seconds: a damaged or hostile frame.
+  if (tjDecompress2(h, jpeg.data(), jpeg.size(), rgb.data(), w, 0, hgt, TJPF_RGB, TJFLAG_LIMITSCANS) != 0)
     return std::unexpected(fmt::format("{}: JPEG data: {}", what, tjGetErrorStr2(h)));
   return {};
 }

@@ -156,6 +156,11 @@ TEST(CurveKeys, WriteReadAndRefuseDamagedFiles) {
   EXPECT_NE(bad.error().find("bad:2"), std::string::npos) << bad.error();
   // A secret key that is not the public key's.
   { std::ofstream(dir / "mixed.key") << "public-key = " << k2.public_key << "\nsecret-key = " << k->secret_key << "\n"; }
+  // Readable by others: refused, saying how to fix it.
+  const auto open_key = read_keypair((dir / "mixed.key").string());
+  ASSERT_FALSE(open_key);
+  EXPECT_NE(open_key.error().find("chmod 600"), std::string::npos) << open_key.error();
+  std::filesystem::permissions(dir / "mixed.key", std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
   const auto mixed = read_keypair((dir / "mixed.key").string());
   ASSERT_FALSE(mixed);
   EXPECT_NE(mixed.error().find("not the secret-key's"), std::string::npos) << mixed.error();
@@ -276,6 +281,27 @@ TEST(ZmqLink, APlainTextPeerGetsNothingThrough) {
   std::this_thread::sleep_for(300ms);
   EXPECT_TRUE((*remote)->receive().empty());
   EXPECT_FALSE((*remote)->peer_present());
+}
+
+TEST(ZmqLink, ASecondConsoleIsRefusedWhileOneIsInControl) {
+  Pair p;
+  auto remote = ZmqLink::open(LinkRole::Remote, p.remote_config(), p.clock);
+  ASSERT_TRUE(remote) << remote.error();
+  auto first = ZmqLink::open(LinkRole::Operator, p.operator_config((*remote)->endpoint()), p.clock);
+  ASSERT_TRUE(first) << first.error();
+  ASSERT_TRUE(eventually([&] { return (*first)->peer_present(); }));
+  // The same key on a second console (a copied key file, a forgotten process).
+  auto second = ZmqLink::open(LinkRole::Operator, p.operator_config((*remote)->endpoint()), p.clock);
+  ASSERT_TRUE(second) << second.error();
+  ASSERT_TRUE(eventually([&] { return (*second)->status().state == LinkState::Refused; }));
+  EXPECT_NE((*second)->status().error.find("another console"), std::string::npos) << (*second)->status().error;
+  (*second)->send(command(1));
+  (*first)->send(command(1));
+  const auto got = collect(**remote, [](const auto& v) { return count_if(v, &msg::Envelope::has_command) >= 1; });
+  std::this_thread::sleep_for(100ms);
+  EXPECT_EQ(count_if(got, &msg::Envelope::has_command) + count_if((*remote)->receive(), &msg::Envelope::has_command), 1u);
+  EXPECT_TRUE((*first)->peer_present()) << "the console in control keeps it";
+  EXPECT_EQ((*remote)->status().counters.refused_second_operator, 1u);
 }
 
 TEST(ZmqLink, DuplicatesAreDroppedAndLateAndMissingOnesCounted) {
@@ -411,15 +437,20 @@ TEST(ZmqLink, AFiveSecondOutageIsNoticedAndBothEndsReconnectByThemselves) {
   ASSERT_TRUE(eventually([&] { return !(*op)->peer_present() && !(*remote)->peer_present(); }, 3s));
   EXPECT_LT(Clock_t::now() - cut_at, 2s) << "both ends notice within the peer timeout";
   EXPECT_EQ((*op)->status().state, LinkState::Lost);
-  for (uint64_t i = 1; i <= 10; ++i) (*op)->send(command(i));   // queued meanwhile, not lost
+  // Commands given meanwhile are not kept for later: played back, they would move the arm on
+  // what the operator did without video.
+  for (uint64_t i = 1; i <= 10; ++i) (*op)->send(command(i));
   std::this_thread::sleep_until(cut_at + 5s);
   EXPECT_FALSE((*op)->peer_present());
 
   proxy.restore();
   ASSERT_TRUE(eventually([&] { return (*op)->peer_present() && (*remote)->peer_present(); }, 5s));
   (*op)->send(command(11));
-  const auto got = collect(**remote, [](const auto& v) { return count_if(v, &msg::Envelope::has_command) >= 11; });
-  EXPECT_EQ(count_if(got, &msg::Envelope::has_command), 11u);
+  const auto got = collect(**remote, [](const auto& v) { return count_if(v, &msg::Envelope::has_command) >= 1; });
+  ASSERT_EQ(count_if(got, &msg::Envelope::has_command), 1u);
+  for (const auto& e : got)
+    if (e.has_command()) EXPECT_EQ(e.command().sequence(), 11u);
+  EXPECT_EQ((*op)->status().counters.dropped_stale, 10u);
   EXPECT_EQ(count_if(got, &msg::Envelope::has_hello), 1u) << "the site is told the console is back";
   EXPECT_EQ((*remote)->status().counters.duplicates, 0u);
   (*remote)->send(arm_state(1));

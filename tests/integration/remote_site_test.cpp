@@ -21,6 +21,19 @@ class NoCamera final : public drivers::Camera {
   drivers::CameraCounters counters() const override { return {}; }
 };
 
+// The simulated link's remote end, with a switch: the operator's connection there or gone.
+class SwitchedEnd final : public link::Transport {
+ public:
+  explicit SwitchedEnd(link::Transport& inner) : inner_(inner) {}
+  void send(link::msg::Envelope e) override { inner_.send(std::move(e)); }
+  std::vector<link::msg::Envelope> receive() override { return inner_.receive(); }
+  bool peer_present() const override { return present; }
+  bool present = true;
+
+ private:
+  link::Transport& inner_;
+};
+
 class RemoteSiteTest : public ::testing::Test {
  protected:
   SimClock clock;
@@ -30,12 +43,13 @@ class RemoteSiteTest : public ::testing::Test {
   drivers::WamDriver wam{arm.bus(), clock, drivers::WamConfig::carrier6()};
   NoCamera camera;
   link::SimLink net{clock, {0.0, 0.5, 0.0, 0.0}, 1};
+  SwitchedEnd remote_end{net.remote_end()};
   std::unique_ptr<RemoteSite> remote;
   uint64_t seq = 0;
 
   void SetUp() override {
     RemoteConfig cfg;
-    remote = std::make_unique<RemoteSite>(clock, wam, camera, kin, net.remote_end(), cfg);
+    remote = std::make_unique<RemoteSite>(clock, wam, camera, kin, remote_end, cfg);
     auto r = remote->start();
     ASSERT_TRUE(r) << r.error();
   }
@@ -79,6 +93,27 @@ TEST_F(RemoteSiteTest, AFastStepIsCarriedOutWithinTheCameraSpeedLimits) {
   const geo::Pose reached = kin.camera_pose(arm.q());
   EXPECT_LT((reached.translation() - target.translation()).norm(), 0.005);
   EXPECT_LT(geo::rotation_angle(reached.linear(), target.linear()), 0.01);
+}
+
+TEST_F(RemoteSiteTest, WhenTheOperatorsConnectionGoesTheArmStopsAndIgnoresWhatStillArrives) {
+  geo::Pose target = home;
+  target.translation() += geo::Vec3(0.4, 0.0, 0.0);
+  run(0.6, [&] { command(link::to_msg(target)); });
+  const geo::Pose moving = kin.camera_pose(arm.q());
+  ASSERT_GT((moving.translation() - home.translation()).norm(), 0.05) << "it must be under way";
+  remote_end.present = false;
+  // Commands already on their way still arrive: none may move the arm.
+  run(0.3, [&] { command(link::to_msg(target)); });
+  const geo::Pose stopped = kin.camera_pose(arm.q());
+  run(1.0, [&] { command(link::to_msg(target)); });
+  EXPECT_LT((kin.camera_pose(arm.q()).translation() - stopped.translation()).norm(), 0.0005);
+  // Braking from 30 cm/s, not carrying on to the target.
+  EXPECT_LT((stopped.translation() - moving.translation()).norm(), 0.06);
+  EXPECT_EQ(remote->counters().peer_holds, 1u);
+  // Back: it follows commands again.
+  remote_end.present = true;
+  run(1.0, [&] { command(link::to_msg(target)); });
+  EXPECT_GT((kin.camera_pose(arm.q()).translation() - stopped.translation()).norm(), 0.1);
 }
 
 TEST_F(RemoteSiteTest, TheCameraPoseAtACaptureTimeIsWithinAMillimetreAt30CmPerSecond) {

@@ -189,7 +189,7 @@ TEST_F(TwoSites, TheStandardRunAgreesWithPdSim) {
   EXPECT_EQ(l["malformed"].get<int>() + l["duplicates"].get<int>(), 0);
 }
 
-TEST_F(TwoSites, AConsoleKilledWithSigkillLeavesTheArmHeldWithin20ms) {
+TEST_F(TwoSites, AConsoleKilledWithSigkillHasTheArmHeldWithin20msOfItsConnectionClosing) {
   const fs::path trace = dir / "trace.csv";
   Child remote(remote_args(60, trace.string()), dir / "remote.log");
   ASSERT_TRUE(wait_for_text(dir / "remote.log", "listening on", 30s)) << read_file(dir / "remote.log");

@@ -53,6 +53,49 @@ std::string usage(const std::string& program, const std::string& summary, const 
   return out;
 }
 
+Flag number_flag(std::string name, std::string help, double& target, double min, double max) {
+  return {std::move(name), true, std::move(help), [&target, min, max](const std::string& v) -> std::expected<void, std::string> {
+            auto d = parse_double(v, min, max);
+            if (!d) return std::unexpected(d.error());
+            target = *d;
+            return {};
+          }};
+}
+
+Flag text_flag(std::string name, std::string help, std::string& target) {
+  return {std::move(name), true, std::move(help), [&target](const std::string& v) -> std::expected<void, std::string> {
+            if (v.empty()) return std::unexpected(std::string("needs a value"));
+            target = v;
+            return {};
+          }};
+}
+
+Flag switch_flag(std::string name, std::string help, bool& target) {
+  return {std::move(name), false, std::move(help), [&target](const std::string&) -> std::expected<void, std::string> {
+            target = true;
+            return {};
+          }};
+}
+
+Flag seed_flag(std::string name, std::string help, uint64_t& target) {
+  return {std::move(name), true, std::move(help), [&target](const std::string& v) -> std::expected<void, std::string> {
+            auto s = parse_int(v, 0, INT64_MAX);
+            if (!s) return std::unexpected(s.error());
+            target = static_cast<uint64_t>(*s);
+            return {};
+          }};
+}
+
+Flag size_flag(std::string name, std::string help, int& width, int& height, int min, int max) {
+  return {std::move(name), true, std::move(help),
+          [&width, &height, min, max](const std::string& v) -> std::expected<void, std::string> {
+            auto s = parse_size(v, min, max);
+            if (!s) return std::unexpected(s.error());
+            width = s->first, height = s->second;
+            return {};
+          }};
+}
+
 std::expected<double, std::string> parse_double(const std::string& s, double min, double max) {
   double v = 0;
   auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);

@@ -26,6 +26,13 @@ std::expected<std::vector<std::string>, std::string> parse_mixed(const std::vect
                                                                  const std::vector<Flag>& flags);
 std::string usage(const std::string& program, const std::string& summary, const std::vector<Flag>& flags);
 
+// Flags that store a typed value into `target` (which must outlive the parse).
+Flag number_flag(std::string name, std::string help, double& target, double min, double max);
+Flag text_flag(std::string name, std::string help, std::string& target);   // not empty
+Flag switch_flag(std::string name, std::string help, bool& target);        // no value: sets true
+Flag seed_flag(std::string name, std::string help, uint64_t& target);
+Flag size_flag(std::string name, std::string help, int& width, int& height, int min, int max);
+
 std::expected<double, std::string> parse_double(const std::string& s, double min, double max);
 std::expected<int64_t, std::string> parse_int(const std::string& s, int64_t min, int64_t max);
 // "WxH"

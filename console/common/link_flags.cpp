@@ -3,32 +3,12 @@
 #include <fmt/format.h>
 
 namespace pd::console {
-namespace {
-
-cli::Flag number(const char* name, const char* help, double& target, double lo, double hi) {
-  return {name, true, help, [&target, lo, hi](const std::string& v) -> std::expected<void, std::string> {
-            auto d = cli::parse_double(v, lo, hi);
-            if (!d) return std::unexpected(d.error());
-            target = *d;
-            return {};
-          }};
-}
-
-cli::Flag text(const char* name, const char* help, std::string& target) {
-  return {name, true, help, [&target](const std::string& v) -> std::expected<void, std::string> {
-            if (v.empty()) return std::unexpected(std::string("needs a value"));
-            target = v;
-            return {};
-          }};
-}
-
-}  // namespace
 
 std::vector<cli::Flag> link_flags(LinkFlags& f, link::LinkRole role) {
   std::vector<cli::Flag> flags;
   if (role == link::LinkRole::Remote) {
-    flags.push_back(text("listen", "where to accept the console, e.g. tcp://*:5570 (default)", f.endpoint));
-    flags.push_back(text("key", "this site's key pair, FILE.key (pd-diag keygen)", f.key_file));
+    flags.push_back(cli::text_flag("listen", "where to accept the console, e.g. tcp://*:5570 (default)", f.endpoint));
+    flags.push_back(cli::text_flag("key", "this site's key pair, FILE.key (pd-diag keygen)", f.key_file));
     flags.push_back({"allow", true, "an operator's .pub, or a file of operator keys (repeatable)",
                      [&f](const std::string& v) -> std::expected<void, std::string> {
                        if (v.empty()) return std::unexpected(std::string("needs a file"));
@@ -36,13 +16,13 @@ std::vector<cli::Flag> link_flags(LinkFlags& f, link::LinkRole role) {
                        return {};
                      }});
   } else {
-    flags.push_back(text("connect", "the remote site, e.g. tcp://robot.local:5570 (default tcp://127.0.0.1:5570)", f.endpoint));
-    flags.push_back(text("key", "this console's key pair, FILE.key (pd-diag keygen)", f.key_file));
-    flags.push_back(text("server-key", "the remote site's public key, FILE.pub", f.server_key_file));
+    flags.push_back(cli::text_flag("connect", "the remote site, e.g. tcp://robot.local:5570 (default tcp://127.0.0.1:5570)", f.endpoint));
+    flags.push_back(cli::text_flag("key", "this console's key pair, FILE.key (pd-diag keygen)", f.key_file));
+    flags.push_back(cli::text_flag("server-key", "the remote site's public key, FILE.pub", f.server_key_file));
   }
-  flags.push_back(number("add-delay", "seconds added to every message this site sends (experiments)", f.add_delay_s, 0, 10));
-  flags.push_back(number("jitter", "extra delay, uniform in [0, J] seconds, order kept", f.jitter_s, 0, 5));
-  flags.push_back(number("loss", "probability that a message this site sends is lost", f.loss, 0, 0.9));
+  flags.push_back(cli::number_flag("add-delay", "seconds added to every message this site sends (experiments)", f.add_delay_s, 0, 10));
+  flags.push_back(cli::number_flag("jitter", "extra delay, uniform in [0, J] seconds, order kept", f.jitter_s, 0, 5));
+  flags.push_back(cli::number_flag("loss", "probability that a message this site sends is lost", f.loss, 0, 0.9));
   return flags;
 }
 

@@ -43,26 +43,13 @@ int main(int argc, char** argv) {
   double connect_timeout = 30;
   bool help = false;
   std::vector<cli::Flag> flags = console::link_flags(lf, link::LinkRole::Operator);
-  auto number = [](double& target, double lo, double hi) {
-    return [&target, lo, hi](const std::string& v) -> std::expected<void, std::string> {
-      auto d = cli::parse_double(v, lo, hi);
-      if (!d) return std::unexpected(d.error());
-      target = *d;
-      return {};
-    };
-  };
   flags.insert(flags.end(), {
-      {"duration", true, "seconds of the standard motion, from when the remote answers (default 10)",
-       number(o.duration_s, 0.1, 3600)},
-      {"connect-timeout", true, "seconds to wait for the remote before giving up (default 30)",
-       number(connect_timeout, 0.1, 3600)},
-      {"display-hz", true, "views a second (default 30)", number(o.display_hz, 1, 240)},
-      {"out", true, "output folder: metrics.json and frames/ (default pd-console-out)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         if (v.empty()) return std::unexpected(std::string("needs a folder name"));
-         o.out_dir = v;
-         return {};
-       }},
+      cli::number_flag("duration", "seconds of the standard motion, from when the remote answers (default 10)",
+                       o.duration_s, 0.1, 3600),
+      cli::number_flag("connect-timeout", "seconds to wait for the remote before giving up (default 30)", connect_timeout,
+                       0.1, 3600),
+      cli::number_flag("display-hz", "views a second (default 30)", o.display_hz, 1, 240),
+      cli::text_flag("out", "output folder: metrics.json and frames/ (default pd-console-out)", o.out_dir),
       {"config", true, "rig configuration, JSON (the same file as pd-remote's)",
        [&](const std::string& v) -> std::expected<void, std::string> {
          auto c = sim::load_rig_config(v);
@@ -70,30 +57,10 @@ int main(int argc, char** argv) {
          o.rig = *c;
          return {};
        }},
-      {"size", true, "view size WxH, the camera's (default 640x480)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         auto s = cli::parse_size(v, 64, 4096);
-         if (!s) return std::unexpected(s.error());
-         o.width = s->first, o.height = s->second;
-         return {};
-       }},
-      {"seed", true, "seed for the master's encoder zero and the link's loss (default 1)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         auto s = cli::parse_int(v, 0, INT64_MAX);
-         if (!s) return std::unexpected(s.error());
-         o.seed = static_cast<uint64_t>(*s);
-         return {};
-       }},
-      {"save-frames", false, "write every view: truth | delayed | plane | shown",
-       [&](const std::string&) -> std::expected<void, std::string> {
-         o.save_frames = true;
-         return {};
-       }},
-      {"help", false, "this text",
-       [&](const std::string&) -> std::expected<void, std::string> {
-         help = true;
-         return {};
-       }},
+      cli::size_flag("size", "view size WxH, the camera's (default 640x480)", o.width, o.height, 64, 4096),
+      cli::seed_flag("seed", "seed for the master's encoder zero and the link's loss (default 1)", o.seed),
+      cli::switch_flag("save-frames", "write every view: truth | delayed | plane | shown", o.save_frames),
+      cli::switch_flag("help", "this text", help),
   });
   if (auto r = cli::parse(argc, argv, flags); !r) {
     fmt::print(stderr, "pd-console: {}\n", r.error());

@@ -32,14 +32,6 @@ int main(int argc, char** argv) {
   std::string trace_path;
   bool help = false;
   std::vector<cli::Flag> flags = console::link_flags(lf, link::LinkRole::Remote);
-  auto number = [](double& target, double lo, double hi) {
-    return [&target, lo, hi](const std::string& v) -> std::expected<void, std::string> {
-      auto d = cli::parse_double(v, lo, hi);
-      if (!d) return std::unexpected(d.error());
-      target = *d;
-      return {};
-    };
-  };
   flags.insert(flags.end(), {
       {"config", true, "rig configuration, JSON (as pd-sim --print-config writes it)",
        [&](const std::string& v) -> std::expected<void, std::string> {
@@ -48,34 +40,13 @@ int main(int argc, char** argv) {
          rig = *c;
          return {};
        }},
-      {"size", true, "camera image size WxH (default 640x480)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         auto s = cli::parse_size(v, 64, 4096);
-         if (!s) return std::unexpected(s.error());
-         width = s->first, height = s->second;
-         return {};
-       }},
-      {"seed", true, "seed for the camera's noise (default 1)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         auto s = cli::parse_int(v, 0, INT64_MAX);
-         if (!s) return std::unexpected(s.error());
-         seed = static_cast<uint64_t>(*s);
-         return {};
-       }},
-      {"duration", true, "seconds to run (default 0: until SIGINT or SIGTERM)", number(duration, 0, 1e7)},
-      {"clock-offset", true, "seconds this site's clock reads ahead (to test the clock sync)", number(clock_offset, -1e6, 1e6)},
-      {"status-every", true, "seconds between status lines on stderr (0: none; default 2)", number(status_every, 0, 3600)},
-      {"trace", true, "every control cycle to FILE: time, link, hold, the camera's true position (CSV)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         if (v.empty()) return std::unexpected(std::string("needs a file"));
-         trace_path = v;
-         return {};
-       }},
-      {"help", false, "this text",
-       [&](const std::string&) -> std::expected<void, std::string> {
-         help = true;
-         return {};
-       }},
+      cli::size_flag("size", "camera image size WxH (default 640x480)", width, height, 64, 4096),
+      cli::seed_flag("seed", "seed for the camera's noise (default 1)", seed),
+      cli::number_flag("duration", "seconds to run (default 0: until SIGINT or SIGTERM)", duration, 0, 1e7),
+      cli::number_flag("clock-offset", "seconds this site's clock reads ahead (to test the clock sync)", clock_offset, -1e6, 1e6),
+      cli::number_flag("status-every", "seconds between status lines on stderr (0: none; default 2)", status_every, 0, 3600),
+      cli::text_flag("trace", "every control cycle to FILE: time, link, hold, the camera's true position (CSV)", trace_path),
+      cli::switch_flag("help", "this text", help),
   });
   if (auto r = cli::parse(argc, argv, flags); !r) {
     fmt::print(stderr, "pd-remote: {}\n", r.error());

@@ -16,25 +16,12 @@ int main(int argc, char** argv) {
   using namespace pd;
   sim::SimOptions o;
   bool help = false, print_config = false;
-  auto number = [](double& target, double lo, double hi) {
-    return [&target, lo, hi](const std::string& v) -> std::expected<void, std::string> {
-      auto d = cli::parse_double(v, lo, hi);
-      if (!d) return std::unexpected(d.error());
-      target = *d;
-      return {};
-    };
-  };
   const std::vector<cli::Flag> flags = {
-      {"duration", true, "simulated seconds of the standard motion (default 10)", number(o.duration_s, 0.1, 3600)},
-      {"delay", true, "round-trip link delay in seconds (default 0.3)", number(o.delay_s, 0.0, 10.0)},
-      {"jitter", true, "extra one-way delay, uniform in [0, J] seconds (default 0.005)", number(o.jitter_s, 0.0, 1.0)},
-      {"loss", true, "probability a link message is lost (default 0)", number(o.loss, 0.0, 0.9)},
-      {"out", true, "output folder (default pd-sim-out)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         if (v.empty()) return std::unexpected(std::string("needs a folder name"));
-         o.out_dir = v;
-         return {};
-       }},
+      cli::number_flag("duration", "simulated seconds of the standard motion (default 10)", o.duration_s, 0.1, 3600),
+      cli::number_flag("delay", "round-trip link delay in seconds (default 0.3)", o.delay_s, 0.0, 10.0),
+      cli::number_flag("jitter", "extra one-way delay, uniform in [0, J] seconds (default 0.005)", o.jitter_s, 0.0, 1.0),
+      cli::number_flag("loss", "probability a link message is lost (default 0)", o.loss, 0.0, 0.9),
+      cli::text_flag("out", "output folder (default pd-sim-out)", o.out_dir),
       {"size", true, "image size WxH (default 640x480)",
        [&](const std::string& v) -> std::expected<void, std::string> {
          auto s = cli::parse_size(v, 64, 4096);
@@ -43,13 +30,7 @@ int main(int argc, char** argv) {
          o.width = s->first, o.height = s->second;
          return {};
        }},
-      {"seed", true, "seed for noise, jitter and loss (default 1)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         auto s = cli::parse_int(v, 0, INT64_MAX);
-         if (!s) return std::unexpected(s.error());
-         o.seed = static_cast<uint64_t>(*s);
-         return {};
-       }},
+      cli::seed_flag("seed", "seed for noise, jitter and loss (default 1)", o.seed),
       {"config", true, "rig configuration, JSON (see --print-config)",
        [&](const std::string& v) -> std::expected<void, std::string> {
          auto c = sim::load_rig_config(v);
@@ -57,11 +38,7 @@ int main(int argc, char** argv) {
          o.rig = *c;
          return {};
        }},
-      {"print-config", false, "print the rig configuration in effect, as JSON, and exit",
-       [&](const std::string&) -> std::expected<void, std::string> {
-         print_config = true;
-         return {};
-       }},
+      cli::switch_flag("print-config", "print the rig configuration in effect, as JSON, and exit", print_config),
       {"mode", true, "auto (the hierarchy chooses), plane, structure or model: the mode shown when it can render",
        [&](const std::string& v) -> std::expected<void, std::string> {
          if (v == "auto") o.forced_mode.reset();
@@ -71,21 +48,10 @@ int main(int argc, char** argv) {
          else return std::unexpected(fmt::format("'{}' is not auto, plane, structure or model", v));
          return {};
        }},
-      {"save-frames", false, "write every displayed frame: truth | delayed | plane over structure | model | shown",
-       [&](const std::string&) -> std::expected<void, std::string> {
-         o.save_frames = true;
-         return {};
-       }},
-      {"can-log", false, "log every frame on the simulated CAN bus to OUT/can.log (candump -L format)",
-       [&](const std::string&) -> std::expected<void, std::string> {
-         o.can_log = true;
-         return {};
-       }},
-      {"help", false, "this text",
-       [&](const std::string&) -> std::expected<void, std::string> {
-         help = true;
-         return {};
-       }},
+      cli::switch_flag("save-frames", "write every displayed frame: truth | delayed | plane over structure | model | shown",
+                       o.save_frames),
+      cli::switch_flag("can-log", "log every frame on the simulated CAN bus to OUT/can.log (candump -L format)", o.can_log),
+      cli::switch_flag("help", "this text", help),
   };
   if (auto r = cli::parse(argc, argv, flags); !r) {
     fmt::print(stderr, "pd-sim: {}\n", r.error());

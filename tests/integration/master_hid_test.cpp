@@ -18,6 +18,8 @@
 #include "mocks/hid/sim_spacemouse.h"
 #include "mocks/phantom/sim_phantom_bridge.h"
 
+#include "tests/support/switched_transport.h"
+
 namespace pd {
 namespace {
 
@@ -125,6 +127,66 @@ TEST(MasterOverHid, ThePhantomUnplugsAndReturnsWithoutAPoseJump) {
   const geo::Vec3 hand_moved = drivers::phantom_fk(rig.hand.at(rig.clock.now() - kMs)).translation() - hand0;
   ASSERT_GT(hand_moved.norm(), 2e-3);
   EXPECT_NEAR(cam_moved.norm(), 4.0 * hand_moved.norm(), 0.02 * 4.0 * hand_moved.norm());
+}
+
+TEST(MasterOverHid, CommandsStartFromTheArmsReportedPoseAndStopWhileTheRemoteIsAway) {
+  SimClock clock;
+  Hand hand{clock.now()};
+  mocks::SimPhantomBridge bridge{clock, [&](TimePoint t) { return hand.sample(t); }, {5000, -77, 123, 9, -9, 1}};
+  mocks::SimHidBackend bus;
+  bus.add(bridge);
+  drivers::HidConnection connection{bus, bridge_ids(), clock, std::chrono::milliseconds(100)};
+  drivers::PhantomDriver driver{connection, clock};
+  link::SimLink net{clock, {0.0, 0.5, 0.0, 0.0}, 1};
+  test::SwitchedTransport end{net.operator_end()};
+  site::OperatorSite op{clock, driver, end, teleop::TeleopConfig{}, camera_home()};
+  auto tick = [&](double s) {
+    for (const TimePoint until = clock.now() + from_seconds(s); clock.now() < until;) {
+      clock.advance_to(clock.now() + kMs);
+      op.master_tick();
+      op.receive();
+      if ((clock.now().time_since_epoch() / kMs) % 10 == 0) op.send_command();
+    }
+  };
+  auto commands_at_remote = [&] {
+    int n = 0;
+    for (const auto& e : net.remote_end().receive()) n += e.has_command();
+    return n;
+  };
+  auto report_arm = [&](const geo::Pose& p) {
+    link::msg::Envelope e;
+    *e.mutable_arm_state()->mutable_camera_pose() = link::to_msg(p);
+    net.remote_end().send(e);
+  };
+  // Until the remote says where the arm is, there is nothing to command relative to.
+  tick(1.0);
+  EXPECT_EQ(commands_at_remote(), 0);
+  EXPECT_GT(op.counters().commands_held, 50u);
+  geo::Pose arm = camera_home();
+  arm.translation() += geo::Vec3(0.05, -0.02, 0.01);
+  report_arm(arm);
+  tick(0.2);
+  EXPECT_GT(commands_at_remote(), 10);
+  // Teleop starts from there, not from where this site thought the camera was (the hand
+  // moves on meanwhile: nearer the one than the other).
+  auto from = [&](const geo::Pose& p) { return (op.desired().translation() - p.translation()).norm(); };
+  EXPECT_LT(from(arm), from(camera_home()));
+
+  // The remote goes: nothing is sent (it would only be played back later), then it returns
+  // with the arm held elsewhere: teleop starts again from there.
+  end.present = false;
+  tick(0.5);
+  EXPECT_EQ(commands_at_remote(), 0);
+  EXPECT_EQ(op.counters().link_losses, 1u);
+  end.present = true;
+  tick(0.3);
+  EXPECT_EQ(commands_at_remote(), 0) << "not before the remote has said where the arm is now";
+  geo::Pose held = arm;
+  held.translation() += geo::Vec3(-0.03, 0.0, 0.02);
+  report_arm(held);
+  tick(0.2);
+  EXPECT_GT(commands_at_remote(), 10);
+  EXPECT_LT(from(held), from(arm));
 }
 
 TEST(MasterOverHid, APowerCycledBridgeMustBeHomedAgainBeforeItMovesTheCamera) {

@@ -9,6 +9,7 @@
 #include "core/site/remote_site.h"
 #include "drivers/wam/wam_driver.h"
 #include "mocks/wam/sim_arm.h"
+#include "tests/support/switched_transport.h"
 
 namespace pd::site {
 namespace {
@@ -21,19 +22,6 @@ class NoCamera final : public drivers::Camera {
   drivers::CameraCounters counters() const override { return {}; }
 };
 
-// The simulated link's remote end, with a switch: the operator's connection there or gone.
-class SwitchedEnd final : public link::Transport {
- public:
-  explicit SwitchedEnd(link::Transport& inner) : inner_(inner) {}
-  void send(link::msg::Envelope e) override { inner_.send(std::move(e)); }
-  std::vector<link::msg::Envelope> receive() override { return inner_.receive(); }
-  bool peer_present() const override { return present; }
-  bool present = true;
-
- private:
-  link::Transport& inner_;
-};
-
 class RemoteSiteTest : public ::testing::Test {
  protected:
   SimClock clock;
@@ -43,7 +31,7 @@ class RemoteSiteTest : public ::testing::Test {
   drivers::WamDriver wam{arm.bus(), clock, drivers::WamConfig::carrier6()};
   NoCamera camera;
   link::SimLink net{clock, {0.0, 0.5, 0.0, 0.0}, 1};
-  SwitchedEnd remote_end{net.remote_end()};
+  test::SwitchedTransport remote_end{net.remote_end()};
   std::unique_ptr<RemoteSite> remote;
   uint64_t seq = 0;
 

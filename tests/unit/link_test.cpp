@@ -26,6 +26,32 @@ TEST(Codec, RoundTripsAndRefusesOtherSchemasAndGarbage) {
   EXPECT_FALSE(decode(std::string("\xff\xff\xff\xff\x0f garbage", 13)));
 }
 
+TEST(Codec, FieldsFromANewerReleaseAreSkipped) {
+  msg::Envelope e = command(9, 0.5);
+  e.set_schema_version(kSchemaVersion);
+  // What a newer sender adds: an unknown top-level field (number 99, varint 1234) and an unknown
+  // field inside the command (number 50, a length-delimited "xyz").
+  std::string bytes = encode(e);
+  bytes += std::string("\x98\x06\xd2\x09", 4);
+  msg::Envelope inner = command(9, 0.5);
+  std::string cmd;
+  inner.command().SerializeToString(&cmd);
+  cmd += std::string("\x92\x03\x03xyz", 6);
+  msg::Envelope outer;
+  outer.set_schema_version(kSchemaVersion);
+  std::string with_inner = encode(outer);
+  with_inner += '\x52';   // field 10 (command), length-delimited
+  with_inner += static_cast<char>(cmd.size());
+  with_inner += cmd;
+  for (const auto& b : {bytes, with_inner}) {
+    auto d = decode(b);
+    ASSERT_TRUE(d) << d.error();
+    ASSERT_TRUE(d->has_command());
+    EXPECT_EQ(d->command().sequence(), 9u);
+    EXPECT_DOUBLE_EQ(from_msg(d->command().desired_camera()).translation().x(), 0.5);
+  }
+}
+
 TEST(Codec, PoseAndIntrinsicsConversionsAreLossless) {
   const geo::Pose p = geo::look_at({0.1, 0.2, 0.8}, {0, 0, 0}, {0, -1, 0});
   EXPECT_TRUE(from_msg(to_msg(p)).isApprox(p, 1e-12));

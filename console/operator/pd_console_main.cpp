@@ -112,8 +112,13 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, [](int) { g_stop = true; });
   fmt::print(stderr, "pd-console: connecting to {}\n", net->endpoint);
   const TimePoint connect_start = clock.now();
+  std::string last_wait;
   while (!g_stop && !(*link)->peer_present()) {
     const auto s = (*link)->status();
+    if (s.counters.refused_second_operator > 0 && s.error != last_wait) {   // another console is in control
+      fmt::print(stderr, "pd-console: {}\n", s.error);
+      last_wait = s.error;
+    }
     if (s.state == link::LinkState::Refused) {
       fmt::print(stderr, "pd-console: the remote refused this console: {}\n", s.error);
       return 1;
@@ -153,7 +158,7 @@ int main(int argc, char** argv) {
   result.renderer = fmt::format("{} ({})", (*gl)->renderer(), (*gl)->platform());
   std::vector<double> frame_age_ms;
   uint64_t views_link_lost = 0, link_losses = 0;
-  bool was_up = true;
+  bool was_up = true, op_anchored_reported = false;
   cv::Mat truth;
   const Duration period = from_seconds(1.0 / o.display_hz);
   const TimePoint end = start + from_seconds(o.duration_s);
@@ -170,6 +175,18 @@ int main(int argc, char** argv) {
       newest = op.newest_frame();   // shares the pixels: a newer frame gets a new buffer
       desired = op.desired();       // the pose the operator wants now, as late as possible
       up = op.link_up();
+    }
+    if (up && !op_anchored_reported && clock.now() - start > std::chrono::seconds(2)) {
+      bool anchored;
+      {
+        std::lock_guard lock(op_mutex);
+        anchored = op.anchored();
+      }
+      if (!anchored) {
+        fmt::print(stderr, "pd-console: connected, but the remote has not said where the arm is (is its arm running? "
+                   "see pd-remote's log); no command is sent until it does\n");
+        op_anchored_reported = true;
+      }
     }
     if (up != was_up) {
       const auto s = (*link)->status();

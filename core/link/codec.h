@@ -10,7 +10,9 @@
 
 namespace pd::link {
 
-constexpr uint32_t kSchemaVersion = 1;
+// 2: ArmState carries the camera pose the console anchors teleop on (a console of 2 would wait
+// forever for it from a remote of 1, so the two must refuse each other).
+constexpr uint32_t kSchemaVersion = 2;
 
 std::string encode(const msg::Envelope& e);
 // Refuses bytes that do not parse and envelopes of another schema version, saying which.

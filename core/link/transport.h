@@ -20,6 +20,9 @@ class Transport {
   // A reading of the other site's clock in this site's clock, once the offset is known. The
   // simulated sites share one clock.
   virtual std::optional<int64_t> peer_to_local_ns(int64_t peer_ns) const { return peer_ns; }
+  // Counts the times the link came up: whatever a site learnt from its peer before the
+  // last change (where the arm was) is stale. The simulated link comes up once.
+  virtual uint64_t link_epoch() const { return 1; }
 };
 
 }  // namespace pd::link

@@ -74,6 +74,7 @@ std::expected<std::unique_ptr<ZmqLink>, std::string> ZmqLink::open(LinkRole role
     return std::unexpected(std::string("the link needs this site's CURVE key pair (pd-diag keygen makes one)"));
   if (role == LinkRole::Operator && !is_z85_key(config.server_public_key))
     return std::unexpected(std::string("the operator end needs the remote's public key"));
+  if (config.max_queued_video < 1) return std::unexpected(std::string("max_queued_video must be at least 1"));
   if (role == LinkRole::Remote && config.allowed_operators.empty())
     return std::unexpected(std::string("the remote end accepts no operator: list at least one public key"));
   for (const auto& k : config.allowed_operators)
@@ -238,6 +239,11 @@ bool ZmqLink::peer_present() const {
   return status_.state == LinkState::Up;
 }
 
+uint64_t ZmqLink::link_epoch() const {
+  std::lock_guard lock(m_);
+  return epoch_;
+}
+
 std::optional<int64_t> ZmqLink::peer_to_local_ns(int64_t peer_ns) const {
   std::lock_guard lock(m_);
   // A reading near the int64 range is garbage, not a time (and would overflow).
@@ -258,6 +264,18 @@ void ZmqLink::lose_peer(std::string why, bool connection_dropped) {
   lost_connection_ = connection_dropped;
   status_.error = std::move(why);
   ++status_.counters.disconnects;
+  // Likewise what arrived and was not read yet: an old arm state must not anchor a console
+  // after the reconnection, nor an old command move the arm.
+  for (auto it = inbox_.begin(); it != inbox_.end();) {
+    const auto& e = it->first;
+    if (e.has_command() || e.has_arm_state()) {
+      inbox_bytes_ -= it->second;
+      ++status_.counters.dropped_stale;
+      it = inbox_.erase(it);
+    } else {
+      ++it;
+    }
+  }
   // Frames, commands and arm states queued for a peer that is gone are stale by the time it
   // is back: an operator must never find the arm following commands it gave without video.
   for (auto it = outbox_.begin(); it != outbox_.end();) {
@@ -277,9 +295,12 @@ void ZmqLink::run() {
       turn();
     } catch (const zmq::error_t& e) {
       if (e.num() == ETERM) return;
-      std::lock_guard lock(m_);
-      ++status_.counters.io_errors;
-      status_.last_io_error = e.what();
+      {
+        std::lock_guard lock(m_);
+        ++status_.counters.io_errors;
+        status_.last_io_error = e.what();
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));   // an error that recurs must not spin
     }
   }
 }
@@ -502,6 +523,10 @@ void ZmqLink::on_zap_request() {
     key = z85(parts[6].data());
     ok = sockets_->allowed.count(key) > 0;
   }
+  if (ok) {
+    std::lock_guard lock(m_);
+    last_admitted_key_ = key;   // the Hello that follows comes from it
+  }
   if (!ok) {
     std::lock_guard lock(m_);
     ++status_.counters.auth_denied;
@@ -569,8 +594,9 @@ void ZmqLink::on_message(std::string_view from, int fd, msg::Envelope e, size_t 
       // follow each in turn. The other must go (or be lost) first.
       ++status_.counters.refused_second_operator;
       r->set_accepted(false);
-      r->set_reason(fmt::format("another console ({}) is in control of this remote; stop it first",
-                                status_.peer_program));
+      r->set_busy(true);
+      r->set_reason(fmt::format("another console ({}, key {}) is in control of this remote: waiting for it to go",
+                                status_.peer_program, peer_key_));
       status_.last_refusal = fmt::format("refused a second console ({}) while {} is in control", e.hello().program(),
                                          status_.peer_program);
       enqueue_locked(std::move(reply), std::string(from));
@@ -593,6 +619,8 @@ void ZmqLink::on_message(std::string_view from, int fd, msg::Envelope e, size_t 
     }
     peer_id_ = std::string(from);
     peer_fd_ = fd;
+    peer_key_ = last_admitted_key_;
+    if (status_.state != LinkState::Up) ++epoch_;
     status_.state = LinkState::Up;
     status_.error.clear();
     status_.peer_program = e.hello().program();
@@ -600,6 +628,12 @@ void ZmqLink::on_message(std::string_view from, int fd, msg::Envelope e, size_t 
     enqueue_locked(std::move(reply), std::string(from));
   } else if (role_ == LinkRole::Operator && e.has_hello_reply()) {
     const auto& r = e.hello_reply();
+    if (compatible && r.busy()) {
+      // Not refused: asked to wait. The Hello goes again every peer timeout.
+      ++status_.counters.refused_second_operator;
+      status_.error = r.reason();
+      return;
+    }
     if (!r.accepted() || !compatible) {
       ++status_.counters.incompatible;
       status_.state = LinkState::Refused;
@@ -616,6 +650,7 @@ void ZmqLink::on_message(std::string_view from, int fd, msg::Envelope e, size_t 
       clock_sync_.reset();   // a restarted remote: another clock
       clock_estimate_.reset();
     }
+    if (status_.state != LinkState::Up) ++epoch_;
     status_.state = LinkState::Up;
     status_.error.clear();
     status_.peer_program = r.program();
@@ -653,8 +688,10 @@ void ZmqLink::on_message(std::string_view from, int fd, msg::Envelope e, size_t 
   status_.last_heard = t_arrival;
   // Silent for a while, then heard again on the same connection. (After a disconnection only a
   // new Hello brings it back: what was read before the connection dropped may still come.)
-  if (status_.state == LinkState::Lost && !lost_connection_ && (role_ == LinkRole::Remote || connected_))
+  if (status_.state == LinkState::Lost && !lost_connection_ && (role_ == LinkRole::Remote || connected_)) {
     status_.state = LinkState::Up;
+    ++epoch_;
+  }
 
   if (e.has_time_request()) {
     if (role_ != LinkRole::Remote) return;

@@ -81,7 +81,8 @@ struct LinkCounters {
   uint64_t dropped_loss = 0;     // the impairment's
   uint64_t overflow = 0;         // a command or model update refused: the queue was full of them
   uint64_t dropped_stale = 0;    // commands, arm states queued when the peer was lost (or a new console came)
-  uint64_t refused_second_operator = 0;   // remote: a console said Hello while another was in control
+  uint64_t refused_second_operator = 0;   // remote: a console said Hello while another was in control;
+                                          // operator: times we were told to wait for another console
   uint64_t io_errors = 0;        // unexpected ZeroMQ errors in the I/O thread (see last_io_error)
   uint64_t malformed = 0;        // did not parse as an envelope, or bad framing
   uint64_t incompatible = 0;     // another schema version (not a Hello)
@@ -121,6 +122,7 @@ class ZmqLink final : public Transport {
   bool wait(Duration timeout);
   bool peer_present() const override;
   std::optional<int64_t> peer_to_local_ns(int64_t peer_ns) const override;
+  uint64_t link_epoch() const override;
   LinkStatus status() const;
   // The endpoint bound (with the port the system chose for "tcp://127.0.0.1:*").
   const std::string& endpoint() const { return endpoint_; }
@@ -170,12 +172,14 @@ class ZmqLink final : public Transport {
   LinkStatus status_;
   ClockSync clock_sync_;
   std::optional<ClockEstimate> clock_estimate_;
-  bool socket_full_ = false;            // the last flush stopped because the socket would not take more
+  bool socket_full_ = false;
+  uint64_t epoch_ = 0;                  // times the state became Up            // the last flush stopped because the socket would not take more
   // The peer: its session and the order of what it sent.
   uint64_t peer_session_ = 0;
   uint64_t peer_sequence_ = 0;
   uint64_t seen_window_ = 0;            // bit i: peer_sequence_ - i was received
   std::string peer_id_;                 // remote: the operator's routing id
+  std::string peer_key_, last_admitted_key_;   // remote: its public key (for messages)
   int peer_fd_ = -1;
   bool connected_ = false;               // operator: a connection is up (the monitor says)
   bool lost_connection_ = false;         // lost because the connection dropped, not by silence

@@ -67,7 +67,8 @@ void OperatorSite::send_command() {
   // Without the remote, commands would only queue up and play back later; and until the
   // remote has said where the arm is, there is nothing to command relative to.
   const bool up = link_.peer_present();
-  if (!up && anchored_) {
+  // Down, or down and up again since (however briefly): the arm may be elsewhere now.
+  if (anchored_ && (!up || link_.link_epoch() != anchor_epoch_)) {
     anchored_ = false;
     ++counters_.link_losses;
   }
@@ -96,6 +97,7 @@ void OperatorSite::receive() {
         link::is_rigid_pose(e.arm_state().camera_pose()) && link_.peer_present()) {
       teleop_.reset(link::from_msg(e.arm_state().camera_pose()));
       anchored_ = true;
+      anchor_epoch_ = link_.link_epoch();
     }
     if (!e.has_frame()) continue;
     const auto& f = e.frame();

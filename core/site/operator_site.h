@@ -45,6 +45,9 @@ class OperatorSite {
   TimePoint last_master_time() const { return last_master_time_; }
   // Whether the remote site is connected (a network link knows; the simulated one always is).
   bool link_up() const { return link_.peer_present(); }
+  // Whether the remote has reported where the arm is since the link last came up (until then
+  // no command is sent).
+  bool anchored() const { return anchored_; }
 
  private:
   Clock& clock_;
@@ -62,6 +65,7 @@ class OperatorSite {
   std::vector<uint8_t> pixels_;   // decoded frame, reused
   uint64_t remote_session_ = 0;
   bool anchored_ = false;   // teleop starts from the arm's reported pose, after every (re)connection
+  uint64_t anchor_epoch_ = 0;
   OperatorCounters counters_;
   std::string last_error_;
 };

@@ -58,6 +58,15 @@ int main(int argc, char** argv) {
   link::SimLink link(clock, {0.3, 0.5, 0.0, 0.0}, 1);
   site::OperatorSite op(clock, driver, link.operator_end(), teleop::TeleopConfig{},
                         geo::look_at({0, 0, 0.85}, {0, 0, 0}, {0, -1, 0}));
+  {
+    // The remote says where the arm is, as it does on connecting: from then on commands go out.
+    link::msg::Envelope e;
+    *e.mutable_arm_state()->mutable_camera_pose() = link::to_msg(geo::look_at({0, 0, 0.85}, {0, 0, 0}, {0, -1, 0}));
+    link.remote_end().send(e);
+    clock.sleep_for(std::chrono::milliseconds(200));
+    op.receive();
+    if (!op.anchored()) return fmt::print(stderr, "master_loop_bench: the operator site did not anchor\n"), 1;
+  }
   const Duration period = std::chrono::milliseconds(1);
   const int64_t ticks = static_cast<int64_t>(secs * 1000);
   std::vector<double> late_us, work_us;

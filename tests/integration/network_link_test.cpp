@@ -283,7 +283,7 @@ TEST(ZmqLink, APlainTextPeerGetsNothingThrough) {
   EXPECT_FALSE((*remote)->peer_present());
 }
 
-TEST(ZmqLink, ASecondConsoleIsRefusedWhileOneIsInControl) {
+TEST(ZmqLink, ASecondConsoleWaitsWhileOneIsInControlAndTakesOverWhenItGoes) {
   Pair p;
   auto remote = ZmqLink::open(LinkRole::Remote, p.remote_config(), p.clock);
   ASSERT_TRUE(remote) << remote.error();
@@ -291,17 +291,26 @@ TEST(ZmqLink, ASecondConsoleIsRefusedWhileOneIsInControl) {
   ASSERT_TRUE(first) << first.error();
   ASSERT_TRUE(eventually([&] { return (*first)->peer_present(); }));
   // The same key on a second console (a copied key file, a forgotten process).
-  auto second = ZmqLink::open(LinkRole::Operator, p.operator_config((*remote)->endpoint()), p.clock);
+  auto oc = p.operator_config((*remote)->endpoint());
+  oc.peer_timeout = 300ms;   // asks again sooner
+  auto second = ZmqLink::open(LinkRole::Operator, oc, p.clock);
   ASSERT_TRUE(second) << second.error();
-  ASSERT_TRUE(eventually([&] { return (*second)->status().state == LinkState::Refused; }));
+  ASSERT_TRUE(eventually([&] { return (*second)->status().counters.refused_second_operator >= 1; }));
+  EXPECT_NE((*second)->status().state, LinkState::Up);
+  EXPECT_NE((*second)->status().state, LinkState::Refused) << "told to wait, not refused for good";
   EXPECT_NE((*second)->status().error.find("another console"), std::string::npos) << (*second)->status().error;
+  EXPECT_NE((*second)->status().error.find(p.operator_keys.public_key), std::string::npos) << "names the key in control";
   (*second)->send(command(1));
   (*first)->send(command(1));
   const auto got = collect(**remote, [](const auto& v) { return count_if(v, &msg::Envelope::has_command) >= 1; });
   std::this_thread::sleep_for(100ms);
   EXPECT_EQ(count_if(got, &msg::Envelope::has_command) + count_if((*remote)->receive(), &msg::Envelope::has_command), 1u);
   EXPECT_TRUE((*first)->peer_present()) << "the console in control keeps it";
-  EXPECT_EQ((*remote)->status().counters.refused_second_operator, 1u);
+  EXPECT_GE((*remote)->status().counters.refused_second_operator, 1u);
+  const uint64_t epoch = (*remote)->link_epoch();
+  first->reset();   // the first console goes
+  ASSERT_TRUE(eventually([&] { return (*second)->peer_present(); }, 5s)) << (*second)->status().error;
+  EXPECT_GT((*remote)->link_epoch(), epoch) << "a new epoch: what the old console knew is stale";
 }
 
 TEST(ZmqLink, DuplicatesAreDroppedAndLateAndMissingOnesCounted) {

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include "core/link/codec.h"
 #include "core/link/sim_link.h"
 
@@ -22,7 +24,7 @@ TEST(Codec, RoundTripsAndRefusesOtherSchemasAndGarbage) {
   e.set_schema_version(kSchemaVersion + 1);
   auto other = decode(encode(e));
   ASSERT_FALSE(other);
-  EXPECT_NE(other.error().find("schema version 2"), std::string::npos);
+  EXPECT_NE(other.error().find(fmt::format("schema version {}", kSchemaVersion + 1)), std::string::npos);
   EXPECT_FALSE(decode(std::string("\xff\xff\xff\xff\x0f garbage", 13)));
 }
 

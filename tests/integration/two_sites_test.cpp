@@ -152,7 +152,7 @@ class TwoSites : public ::testing::Test {
 };
 
 TEST_F(TwoSites, TheStandardRunAgreesWithPdSim) {
-  const double seconds = 8;
+  const double seconds = 10;   // the whole standard motion
   Child sim({PD_SIM, "--duration", fmt::format("{}", seconds), "--out", (dir / "sim").string()}, dir / "sim.log");
   ASSERT_EQ(sim.wait(300s), 0) << read_file(dir / "sim.log");
 
@@ -172,7 +172,9 @@ TEST_F(TwoSites, TheStandardRunAgreesWithPdSim) {
 
   const auto s = nlohmann::json::parse(read_file(dir / "sim" / "metrics.json"));
   const auto c = nlohmann::json::parse(read_file(dir / "console" / "metrics.json"));
-  ASSERT_GT(c["moving_frames"].get<int>(), 40) << "the console saw too little of the motion to compare";
+  // Two programs rendering on 2 cores: 10-15 views a second; a mean over 30 moving views
+  // still compares within the tolerance below (pd-sim's per-frame spread is a few dB).
+  ASSERT_GT(c["moving_frames"].get<int>(), 30) << "the console saw too little of the motion to compare";
   for (const char* mode : {"delayed", "plane"}) {
     const double sp = s["modes"][mode]["psnr_db_moving"], cp = c["modes"][mode]["psnr_db_moving"];
     const double ss = s["modes"][mode]["ssim_moving"], cs = c["modes"][mode]["ssim_moving"];

@@ -50,13 +50,7 @@ int main(int argc, char** argv) {
                        0.1, 3600),
       cli::number_flag("display-hz", "views a second (default 30)", o.display_hz, 1, 240),
       cli::text_flag("out", "output folder: metrics.json and frames/ (default pd-console-out)", o.out_dir),
-      {"config", true, "rig configuration, JSON (the same file as pd-remote's)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         auto c = sim::load_rig_config(v);
-         if (!c) return std::unexpected(c.error());
-         o.rig = *c;
-         return {};
-       }},
+      sim::rig_config_flag("rig configuration, JSON (the same file as pd-remote's)", o.rig),
       cli::size_flag("size", "view size WxH, the camera's (default 640x480)", o.width, o.height, 64, 4096),
       cli::seed_flag("seed", "seed for the master's encoder zero and the link's loss (default 1)", o.seed),
       cli::switch_flag("save-frames", "write every view: truth | delayed | plane | shown", o.save_frames),

@@ -33,13 +33,7 @@ int main(int argc, char** argv) {
   bool help = false;
   std::vector<cli::Flag> flags = console::link_flags(lf, link::LinkRole::Remote);
   flags.insert(flags.end(), {
-      {"config", true, "rig configuration, JSON (as pd-sim --print-config writes it)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         auto c = sim::load_rig_config(v);
-         if (!c) return std::unexpected(c.error());
-         rig = *c;
-         return {};
-       }},
+      sim::rig_config_flag("rig configuration, JSON (as pd-sim --print-config writes it)", rig),
       cli::size_flag("size", "camera image size WxH (default 640x480)", width, height, 64, 4096),
       cli::seed_flag("seed", "seed for the camera's noise (default 1)", seed),
       cli::number_flag("duration", "seconds to run (default 0: until SIGINT or SIGTERM)", duration, 0, 1e7),

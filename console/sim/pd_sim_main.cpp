@@ -31,13 +31,7 @@ int main(int argc, char** argv) {
          return {};
        }},
       cli::seed_flag("seed", "seed for noise, jitter and loss (default 1)", o.seed),
-      {"config", true, "rig configuration, JSON (see --print-config)",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         auto c = sim::load_rig_config(v);
-         if (!c) return std::unexpected(c.error());
-         o.rig = *c;
-         return {};
-       }},
+      sim::rig_config_flag("rig configuration, JSON (see --print-config)", o.rig),
       cli::switch_flag("print-config", "print the rig configuration in effect, as JSON, and exit", print_config),
       {"mode", true, "auto (the hierarchy chooses), plane, structure or model: the mode shown when it can render",
        [&](const std::string& v) -> std::expected<void, std::string> {

@@ -209,4 +209,13 @@ std::expected<RigConfig, std::string> load_rig_config(const std::string& path) {
   return rig_config_from_json(j, path);
 }
 
+cli::Flag rig_config_flag(std::string help, RigConfig& target) {
+  return {"config", true, std::move(help), [&target](const std::string& v) -> std::expected<void, std::string> {
+            auto c = load_rig_config(v);
+            if (!c) return std::unexpected(c.error());
+            target = *c;
+            return {};
+          }};
+}
+
 }  // namespace pd::sim

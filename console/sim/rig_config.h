@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "console/common/cli.h"
 #include "console/sim/kinematic_noise.h"
 #include "core/geometry/pose.h"
 
@@ -43,5 +44,7 @@ nlohmann::json to_json(const RigConfig& c);
 // `where` names the source in error messages (a file name).
 std::expected<RigConfig, std::string> rig_config_from_json(const nlohmann::json& j, const std::string& where);
 std::expected<RigConfig, std::string> load_rig_config(const std::string& path);
+// `--config FILE` for the programs that take a rig configuration.
+cli::Flag rig_config_flag(std::string help, RigConfig& target);
 
 }  // namespace pd::sim

@@ -20,7 +20,7 @@ add_library(pd_sim STATIC
   sim/kinematic_noise.cpp
   sim/statistics.cpp
   sim/rig_config.cpp)
-target_link_libraries(pd_sim PUBLIC pd_site pd_mocks pd_render pd_recon pd_carve_follower pd_cli nlohmann_json::nlohmann_json)
+target_link_libraries(pd_sim PUBLIC pd_site pd_remote_model pd_mocks pd_render pd_recon pd_carve_follower pd_cli nlohmann_json::nlohmann_json)
 target_include_directories(pd_sim PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_executable(pd-sim sim/pd_sim_main.cpp)

@@ -29,7 +29,8 @@ add_library(pd_predict STATIC
   predict/keyframe_ranking.cpp
   predict/model_renderer.cpp
   predict/mode_selector.cpp
-  predict/point_surface.cpp)
+  predict/point_surface.cpp
+  predict/view_pipeline.cpp)
 target_link_libraries(pd_predict PUBLIC pd_geometry pd_drivers pd_opencv pd_render)
 # The warp's per-pixel loops only vectorize with the full cost model (-O2's "very cheap"
 # model refuses loops of unknown length).
@@ -48,7 +49,8 @@ target_link_libraries(pd_calib PUBLIC pd_geometry pd_opencv opencv_calib3d fmt::
 
 add_library(pd_site STATIC
   site/remote_site.cpp
-  site/operator_site.cpp)
+  site/operator_site.cpp
+  site/model_sync.cpp)
 target_link_libraries(pd_site PUBLIC pd_teleop pd_link pd_predict pd_drivers)
 
 # Online reconstruction (tracking, mapping, keyframes). Ceres stays inside pose_solver.cpp and
@@ -78,3 +80,7 @@ target_link_libraries(pd_recon PUBLIC pd_geometry pd_drivers pd_opencv opencv_fe
 # The carving that follows the reconstruction's events.
 add_library(pd_carve_follower STATIC carve/map_follower.cpp)
 target_link_libraries(pd_carve_follower PUBLIC pd_carve pd_recon)
+
+# The remote site's model (reconstruction and carving) in the form the link carries.
+add_library(pd_remote_model STATIC site/remote_model.cpp)
+target_link_libraries(pd_remote_model PUBLIC pd_site pd_carve_follower)

@@ -48,6 +48,7 @@ pd_test(render_test integration/scene_render_test.cpp integration/camera_mock_te
 
 set(PD_TEST_LIBS pd_site pd_mocks)
 pd_test(remote_site_test integration/remote_site_test.cpp)
+pd_test(model_sync_test unit/model_sync_test.cpp)
 pd_test(master_hid_test integration/master_hid_test.cpp)
 
 set(PD_TEST_LIBS pd_calib pd_mocks)

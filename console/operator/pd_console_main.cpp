@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <mutex>
@@ -13,16 +14,16 @@
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "console/common/cli.h"
+#include "console/common/heap_tuning.h"
 #include "console/common/link_flags.h"
 #include "console/sim/metrics_writer.h"
 #include "console/sim/mock_operator_rig.h"
 #include "console/sim/rig_config.h"
 #include "console/sim/statistics.h"
 #include "console/sim/view_scoring.h"
-#include "core/predict/predictor.h"
+#include "core/predict/view_pipeline.h"
 #include "core/render/egl_context.h"
 #include "core/site/operator_site.h"
 #include "mocks/scene/scene_renderer.h"
@@ -35,13 +36,14 @@ double ms(pd::Duration d) { return std::chrono::duration<double, std::milli>(d).
 
 int main(int argc, char** argv) {
   using namespace pd;
+  console::reuse_large_buffers();
   console::LinkFlags lf;
   sim::SimOptions o;   // the run's figures, in pd-sim's metrics.json form
   o.out_dir = "pd-console-out";
   o.delay_s = 0;
   o.jitter_s = 0;
   double connect_timeout = 30;
-  bool help = false;
+  bool help = false, score_all = false;
   std::vector<cli::Flag> flags = console::link_flags(lf, link::LinkRole::Operator);
   flags.insert(flags.end(), {
       cli::number_flag("duration", "seconds of the standard motion, from when the remote answers (default 10)",
@@ -53,7 +55,10 @@ int main(int argc, char** argv) {
       sim::rig_config_flag("rig configuration, JSON (the same file as pd-remote's)", o.rig),
       cli::size_flag("size", "view size WxH, the camera's (default 640x480)", o.width, o.height, 64, 4096),
       cli::seed_flag("seed", "seed for the master's encoder zero and the link's loss (default 1)", o.seed),
-      cli::switch_flag("save-frames", "write every view: truth | delayed | plane | shown", o.save_frames),
+      sim::mode_flag(o.forced_mode),
+      cli::switch_flag("score-all", "draw and score every mode every view, as pd-sim does (default: the structure "
+                       "warp only where the model view cannot be shown)", score_all),
+      cli::switch_flag("save-frames", "write every view: truth | delayed | plane | structure | model | shown", o.save_frames),
       cli::switch_flag("help", "this text", help),
   });
   if (auto r = cli::parse(argc, argv, flags); !r) {
@@ -127,6 +132,19 @@ int main(int argc, char** argv) {
   }
   fmt::print(stderr, "pd-console: connected to {} ({})\n", net->endpoint, (*link)->status().peer_program);
 
+  const double plane_depth = o.rig.plane_depth_fraction_of_reach * o.rig.reach_m;
+  // The views pd-sim draws, from the frames and the model that crossed the link.
+  predict::ViewPipelineConfig view_config;
+  view_config.predictor = {plane_depth, 16};
+  view_config.selector.forced = o.forced_mode;
+  view_config.model_keyframes = o.model_keyframes;
+  view_config.render_all = score_all;
+  auto pipeline = predict::ViewPipeline::create(camera, view_config);
+  if (!pipeline) {
+    fmt::print(stderr, "pd-console: {}\n", pipeline.error());
+    return 1;
+  }
+
   // The operator takes the master now; the motion's script starts with the stylus in the inkwell.
   const TimePoint start = clock.now();
   sim::MockOperatorRig mock(o.rig, scene, clock, start, o.seed);
@@ -144,9 +162,16 @@ int main(int argc, char** argv) {
       if (k % 10 == 0) op.send_command();
     }
   });
+  // Every way out stops the master thread first (a joinable thread at exit aborts).
+  struct StopMaster {
+    std::thread& t;
+    ~StopMaster() {
+      g_stop = true;
+      if (t.joinable()) t.join();
+    }
+  } stop_master{master_thread};
 
-  const double plane_depth = o.rig.plane_depth_fraction_of_reach * o.rig.reach_m;
-  predict::Predictor predictor({plane_depth, 16}, camera);
+  predict::Views views;
   sim::SimResult result;
   for (const char* m : {"delayed", "plane", "structure", "model", "shown"}) result.modes[m];
   result.renderer = fmt::format("{} ({})", (*gl)->renderer(), (*gl)->platform());
@@ -154,6 +179,7 @@ int main(int argc, char** argv) {
   uint64_t views_link_lost = 0, link_losses = 0;
   bool was_up = true, op_anchored_reported = false;
   cv::Mat truth;
+  predict::Mode last_mode = predict::Mode::Delayed;
   const Duration period = from_seconds(1.0 / o.display_hz);
   const TimePoint end = start + from_seconds(o.duration_s);
   TimePoint next_view = start;
@@ -161,11 +187,21 @@ int main(int argc, char** argv) {
     next_view += period;
     clock.sleep_until(next_view);
     std::optional<predict::ReceivedFrame> newest;
+    std::shared_ptr<const predict::SceneModel> model;
     geo::Pose desired;
     bool up;
+    std::vector<std::pair<TimePoint, geo::Pose>> arrived;
     {
       std::lock_guard lock(op_mutex);
       op.receive();
+      arrived = op.take_frame_poses();
+    }
+    (*pipeline)->note_frames(arrived);
+    // Keyframe images decoded, the model rebuilt: not under the lock the master thread needs.
+    op.apply_model_updates();
+    model = op.model();             // immutable: an update replaces it
+    {
+      std::lock_guard lock(op_mutex);
       newest = op.newest_frame();   // shares the pixels: a newer frame gets a new buffer
       desired = op.desired();       // the pose the operator wants now, as late as possible
       up = op.link_up();
@@ -191,32 +227,26 @@ int main(int argc, char** argv) {
     if (!up) ++views_link_lost;
     if (!newest) continue;
     if (newest->local_capture_time) frame_age_ms.push_back(ms(clock.now() - *newest->local_capture_time));
-    const auto t0 = std::chrono::steady_clock::now();
-    const predict::Prediction pred = predictor.predict(*newest, desired);
-    result.predict_ms.push_back(ms(std::chrono::steady_clock::now() - t0));
-    result.render_ms["plane"].push_back(result.predict_ms.back());
+    if (auto r = (*pipeline)->render(*newest, desired, model.get(), views); !r) {
+      fmt::print(stderr, "pd-console: the view: {}\n", r.error());
+      return 1;
+    }
     if (auto r = (*truth_renderer)->render(desired, truth); !r) {
       fmt::print(stderr, "pd-console: the truth: {}\n", r.error());
       return 1;
     }
-    const bool moving = sim::is_moving(desired, newest->T_world_camera);
-    ++result.frames;
-    if (moving) ++result.moving_frames;
-    sim::score(result.modes["delayed"], newest->rgb, truth, moving);
-    sim::score(result.modes["plane"], pred.rgb, truth, moving);
-    // Shown is the plane warp here (no model crosses the link yet): the same scores.
-    result.modes["shown"] = result.modes["plane"];
-    ++result.mode_frames[std::string(predict::mode_name(pred.mode))];
+    sim::score_views(result, views, *newest, truth, sim::is_moving(desired, newest->T_world_camera));
+    if (views.shown != last_mode) {
+      fmt::print(stderr, "pd-console: showing {}: {}\n", predict::mode_name(views.shown), views.reason);
+      last_mode = views.shown;
+    }
     if (o.save_frames || result.frames % 30 == 1) {
-      cv::Mat sheet;
-      cv::hconcat(std::vector<cv::Mat>{truth, newest->rgb, pred.rgb}, sheet);
-      cv::cvtColor(sheet, sheet, cv::COLOR_RGB2BGR);
-      const std::string banner = up ? fmt::format("{} | frame age {:.0f} ms", predict::mode_name(pred.mode),
-                                                  frame_age_ms.empty() ? 0.0 : frame_age_ms.back())
-                                    : std::string("LINK LOST: showing the last frame");
-      cv::putText(sheet, banner, {8, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.6, up ? cv::Scalar(0, 255, 255) : cv::Scalar(0, 0, 255), 2);
+      const std::string banner =
+          up ? fmt::format("{} | age {:.0f} ms | model v{}", predict::mode_name(views.shown),
+                           frame_age_ms.empty() ? 0.0 : frame_age_ms.back(), model ? model->version : 0)
+             : std::string("LINK LOST: last frame");
       const std::string path = (fs::path(o.out_dir) / "frames" / fmt::format("frame_{:05d}.png", result.frames)).string();
-      if (!cv::imwrite(path, sheet)) {
+      if (!cv::imwrite(path, sim::preview_sheet(truth, *newest, views, banner))) {
         fmt::print(stderr, "pd-console: {}: could not write the PNG (disk full?)\n", path);
         return 1;
       }
@@ -224,7 +254,7 @@ int main(int argc, char** argv) {
     }
   }
   g_stop = true;
-  master_thread.join();
+  master_thread.join();   // before reading what the master thread wrote
 
   const auto s = (*link)->status();
   const auto& oc = op.counters();
@@ -237,6 +267,9 @@ int main(int argc, char** argv) {
       {"operator.frames_received", double(oc.frames_received)},
       {"operator.frames_rejected", double(oc.frames_rejected)},
       {"operator.stale_frames", double(oc.stale_frames)},
+      {"operator.model_updates", double(oc.model_updates)},
+      {"operator.model_refused", double(oc.model_refused)},
+      {"operator.model_resyncs", double(oc.model_resyncs)},
       {"link.up.sent", double(s.counters.sent)},
       {"link.down.received", double(s.counters.received)},
       {"link.down.bytes", double(s.counters.bytes_received)},
@@ -268,16 +301,35 @@ int main(int argc, char** argv) {
       {"gaps", s.counters.gaps},
       {"disconnects", s.counters.disconnects},
   };
+  // The model as it crossed the link, as the console holds it at the end.
+  const auto held = op.model();
+  const auto rc = op.model_counters();
+  metrics["model"] = {
+      {"version", held ? held->version : 0},
+      {"points", held ? held->points.size() : 0},
+      {"keyframes", held ? held->keyframes.size() : 0},
+      {"facets", held ? held->mesh_triangles.size() : 0},
+      {"updates", rc.updates},
+      {"snapshots", rc.snapshots},
+      {"refused", rc.refused},
+      {"resyncs_asked", oc.model_resyncs},
+  };
   const std::string path = (fs::path(o.out_dir) / "metrics.json").string();
   if (auto w = sim::write_metrics(path, metrics); !w) {
     fmt::print(stderr, "pd-console: {} (check that the folder is writable)\n", w.error());
     return 1;
   }
   const auto& m = metrics["modes"];
-  auto fig = [](const nlohmann::json& v) { return v.is_number() ? fmt::format("{:.2f}", v.get<double>()) : "n/a"; };
-  fmt::print("pd-console: {} views ({} moving); delayed PSNR moving {} dB, plane {} dB; rtt {} ms, offset {} ms "
-             "(+-{}), frame age p50 {} ms; down {:.1f} Mbit/s\n",
+  auto fig = [](const nlohmann::json& v) {
+    return v.is_number() && std::isfinite(v.get<double>()) ? fmt::format("{:.2f}", v.get<double>()) : "n/a";
+  };
+  fmt::print("pd-console: {} views ({} moving); PSNR moving: delayed {} dB, plane {}, structure {}, model {}, shown {}; "
+             "model v{} ({} points, {} keyframes, {} facets); rtt {} ms, offset {} ms (+-{}), frame age p50 {} ms; "
+             "down {:.1f} Mbit/s\n",
              result.frames, result.moving_frames, fig(m["delayed"]["psnr_db_moving"]), fig(m["plane"]["psnr_db_moving"]),
+             fig(m["structure"]["psnr_db_moving"]), fig(m["model"]["psnr_db_moving"]), fig(m["shown"]["psnr_db_moving"]),
+             held ? held->version : 0, held ? held->points.size() : 0, held ? held->keyframes.size() : 0,
+             held ? held->mesh_triangles.size() : 0,
              fig(metrics["link"]["rtt_ms"]), fig(metrics["link"]["offset_ms"]), fig(metrics["link"]["offset_bound_ms"]),
              fig(metrics["link"]["frame_age_ms_p50"]), metrics["link"]["down_mbit_s"].get<double>());
   fmt::print("wrote {}\n", path);

@@ -1,18 +1,26 @@
 // pd-remote: the remote site (the robot computer) as its own program, serving one operator
 // console over the network link: the arm on CAN, the camera on it, frames to the console.
 // Here the rig is the mock one (the camera carrier on simulated pucks, the mock camera),
-// run on the real clock.
-//   pd-remote --key remote.key --allow console.pub [--listen tcp://*:5570] [--duration S]
+// run on the real clock. The reconstruction runs on the camera's frames and its model goes
+// to the console; with --map the map (keyframes, their images, the points) is saved as it
+// grows and loaded back when pd-remote starts again.
+//   pd-remote --key remote.key --allow console.pub [--listen tcp://*:5570] [--map FILE] [--duration S]
+#include <unistd.h>
+
 #include <atomic>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <mutex>
 #include <thread>
 
 #include <fmt/format.h>
 
 #include "console/common/cli.h"
+#include "console/common/heap_tuning.h"
 #include "console/common/link_flags.h"
+#include "console/sim/kinematic_noise.h"
 #include "console/sim/mock_remote_rig.h"
 #include "console/sim/rig_config.h"
 #include "core/render/egl_context.h"
@@ -24,12 +32,14 @@ std::atomic<bool> g_stop{false};
 
 int main(int argc, char** argv) {
   using namespace pd;
+  console::reuse_large_buffers();
   console::LinkFlags lf;
   sim::RigConfig rig;
   double duration = 0, clock_offset = 0, status_every = 2.0;
   int width = 640, height = 480;
   uint64_t seed = 1;
-  std::string trace_path;
+  std::string trace_path, map_path;
+  double save_every = 5;
   bool help = false;
   std::vector<cli::Flag> flags = console::link_flags(lf, link::LinkRole::Remote);
   flags.insert(flags.end(), {
@@ -39,6 +49,8 @@ int main(int argc, char** argv) {
       cli::number_flag("duration", "seconds to run (default 0: until SIGINT or SIGTERM)", duration, 0, 1e7),
       cli::number_flag("clock-offset", "seconds this site's clock reads ahead (to test the clock sync)", clock_offset, -1e6, 1e6),
       cli::number_flag("status-every", "seconds between status lines on stderr (0: none; default 2)", status_every, 0, 3600),
+      cli::text_flag("map", "the map file: loaded at start when it exists, saved as the map grows and at exit", map_path),
+      cli::number_flag("save-every", "seconds between saves of a changed map (default 5)", save_every, 0.5, 3600),
       cli::text_flag("trace", "every control cycle to FILE: time, link, hold, the camera's true position (CSV)", trace_path),
       cli::switch_flag("help", "this text", help),
   });
@@ -94,6 +106,43 @@ int main(int argc, char** argv) {
   rc.camera = m.camera;
   rc.jpeg_quality = rig.link_jpeg_quality;
   site::RemoteSite remote(clock, *m.wam, *m.camera_driver, m.kinematics, **link, rc);
+
+  // The reconstruction on every frame, with the arm's idea of the camera pose (the mock
+  // arm's kinematic errors, as pd-sim has them); its model goes to the console.
+  std::unique_ptr<site::RemoteModel> model;
+  sim::NoisyKinematics noisy(rig.kinematic_noise, seed);
+  if (rig.recon_enabled) {
+    model = std::make_unique<site::RemoteModel>(sim::remote_model_config(rig, m.camera));
+    std::error_code ec;
+    if (!map_path.empty() && !std::filesystem::exists(map_path, ec)) {
+      // Found out now, not at the first save seconds later: the folder must take the file.
+      const auto folder = std::filesystem::absolute(map_path, ec).parent_path();
+      if (::access(folder.c_str(), W_OK) != 0) {
+        fmt::print(stderr, "pd-remote: --map: {}: the folder {} is not writable\n", map_path, folder.string());
+        return 2;
+      }
+    }
+    if (!map_path.empty() && std::filesystem::exists(map_path, ec)) {
+      // A map that does not read is kept as it is, and nothing starts on top of it: saving
+      // over it would lose what it holds.
+      if (auto r = model->load(map_path); !r) {
+        fmt::print(stderr, "pd-remote: --map: {} (move it aside to start a new map)\n", r.error());
+        return 1;
+      }
+      const auto snap = model->reconstruction().snapshot();
+      fmt::print(stderr, "pd-remote: loaded {}: {} keyframes, {} points\n", map_path, snap->keyframes.size(),
+                 snap->points.size());
+    }
+    remote.set_frame_observer([&](const drivers::Frame& f, const geo::Pose& T_kinematic) {
+      const cv::Mat rgb(f.image.height, f.image.width, f.image.channels == 3 ? CV_8UC3 : CV_8UC1,
+                        const_cast<uint8_t*>(f.image.pixels.data()));
+      model->process(rgb, f.capture_time, noisy.report(T_kinematic));
+      remote.publish_model(*model->content());
+    });
+  } else if (!map_path.empty()) {
+    fmt::print(stderr, "pd-remote: --map: the rig configuration turns the reconstruction off (recon.enabled is false): no map to keep\n");
+    return 2;
+  }
   if (auto r = remote.start(); !r) {
     fmt::print(stderr, "pd-remote: the arm did not start: {}\n", r.error());
     return 1;
@@ -135,6 +184,35 @@ int main(int argc, char** argv) {
     }
   });
 
+  // The map saved when it changed, on its own thread: writing every keyframe's image takes
+  // a while, and the camera must not wait for it. Each save replaces the file atomically.
+  std::mutex save_mutex;
+  std::condition_variable save_cv;
+  std::atomic<uint64_t> saves{0}, save_failures{0};
+  auto save_map = [&](uint64_t& saved_version) {
+    const uint64_t v = model->reconstruction().snapshot()->version;
+    if (v == saved_version) return;
+    if (auto r = model->save(map_path); !r) {
+      ++save_failures;
+      fmt::print(stderr, "pd-remote: saving the map: {} (the last save stays as it was)\n", r.error());
+      return;
+    }
+    saved_version = v;
+    ++saves;
+    // Said only once it is on disk: what this line counts survives a crash from now on.
+    const auto snap = model->reconstruction().snapshot();
+    fmt::print(stderr, "pd-remote: map saved to {}: {} keyframes, {} points\n", map_path, snap->keyframes.size(),
+               snap->points.size());
+  };
+  uint64_t saved_version = model ? model->reconstruction().snapshot()->version : 0;
+  std::thread saver;
+  if (model && !map_path.empty()) {
+    saver = std::thread([&] {
+      std::unique_lock lock(save_mutex);
+      while (!save_cv.wait_for(lock, from_seconds(save_every), [] { return g_stop.load(); })) save_map(saved_version);
+    });
+  }
+
   const TimePoint start = clock.now();
   TimePoint next_status = start + from_seconds(status_every);
   link::LinkState last_state = link::LinkState::Connecting;
@@ -153,15 +231,33 @@ int main(int argc, char** argv) {
     }
     if (status_every > 0 && clock.now() >= next_status) {
       next_status += from_seconds(status_every);
-      fmt::print(stderr, "pd-remote: {} commands, {} frames sent, {} holds, link {} (sent {}, dropped video {}, refused keys {})\n",
+      std::string model_status;
+      if (model) {
+        const auto c = model->content();
+        model_status = fmt::format("; model v{}: {} points, {} keyframes, {} facets, {} updates sent, {} map saves",
+                                   remote.model_publisher().version(), c->points.size(), c->keyframes.size(),
+                                   c->facets.size(), remote.counters().model_updates, saves.load());
+      }
+      fmt::print(stderr, "pd-remote: {} commands, {} frames sent, {} holds, link {} (sent {}, dropped video {}, refused keys {}){}\n",
                  commands.load(), remote.counters().frames_sent, holds.load(), link::link_state_name(s.state), s.counters.sent,
-                 s.counters.dropped_video, s.counters.auth_denied);
+                 s.counters.dropped_video, s.counters.auth_denied, model_status);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   g_stop = true;
   control.join();
   remote.stop();
+  if (saver.joinable()) {
+    {
+      std::lock_guard lock(save_mutex);   // the saver is waiting, or finishing a save
+    }
+    save_cv.notify_all();
+    saver.join();
+  }
+  if (model && !map_path.empty()) {
+    model->reconstruction().wait_idle();   // the last keyframes mapped, then saved
+    save_map(saved_version);
+  }
   if (trace) std::fclose(trace);
   const auto s = (*link)->status();
   const auto& c = remote.counters();
@@ -171,6 +267,11 @@ int main(int argc, char** argv) {
              c.commands, c.stale_commands, c.rejected_commands, c.frames_sent, c.peer_holds, late_cycles.load(),
              s.counters.sent, s.counters.received, s.counters.malformed, s.counters.duplicates, s.counters.auth_denied,
              s.last_refusal.empty() ? "" : " (last: ", s.last_refusal.empty() ? "" : s.last_refusal + ")");
+  if (model && !map_path.empty() && saved_version != model->reconstruction().snapshot()->version) {
+    fmt::print(stderr, "pd-remote: the map's last changes are not on disk ({} failed saves; see above)\n",
+               save_failures.load());
+    return 1;
+  }
   if (m.wam->state().lifecycle == drivers::ArmLifecycle::Fault) {
     fmt::print(stderr, "pd-remote: the arm faulted: {}\n", m.wam->state().fault);
     return 1;

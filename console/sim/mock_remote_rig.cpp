@@ -1,5 +1,8 @@
 #include "console/sim/mock_remote_rig.h"
 
+#include <algorithm>
+#include <numbers>
+
 #include <fmt/format.h>
 
 namespace pd::sim {
@@ -40,6 +43,18 @@ std::expected<std::unique_ptr<MockRemoteRig>, std::string> MockRemoteRig::create
       mocks::SimCameraConfig{rig.camera_fps, rig.camera_noise_sigma, seed});
   r->camera_driver = std::make_unique<drivers::CameraDriver>(*r->camera_source, 0);
   return r;
+}
+
+site::RemoteModelConfig remote_model_config(const RigConfig& rig, const geo::CameraIntrinsics& camera) {
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  site::RemoteModelConfig c;
+  auto& rc = c.recon;
+  rc.tracker.camera = camera;
+  rc.tracker.prior_sigma_m = std::max(rig.kinematic_noise.sigma_m, 1e-4);
+  rc.tracker.prior_sigma_rad = std::max(rig.kinematic_noise.sigma_deg, 0.01) * kDeg;
+  rc.mapper.ba.prior_sigma_m = rc.tracker.prior_sigma_m;
+  rc.mapper.ba.prior_sigma_rad = rc.tracker.prior_sigma_rad;
+  return c;
 }
 
 }  // namespace pd::sim

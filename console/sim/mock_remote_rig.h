@@ -9,6 +9,7 @@
 
 #include "console/sim/rig_config.h"
 #include "core/geometry/arm_kinematics.h"
+#include "core/site/remote_model.h"
 #include "drivers/camera/camera_driver.h"
 #include "drivers/wam/wam_driver.h"
 #include "mocks/camera/sim_camera_source.h"
@@ -39,5 +40,9 @@ struct MockRemoteRig {
  private:
   MockRemoteRig(const RigConfig& rig, int width, int height);
 };
+
+// The remote site's reconstruction for this rig: its priors as uncertain as the arm's
+// reported camera pose is.
+site::RemoteModelConfig remote_model_config(const RigConfig& rig, const geo::CameraIntrinsics& camera);
 
 }  // namespace pd::sim

@@ -33,15 +33,7 @@ int main(int argc, char** argv) {
       cli::seed_flag("seed", "seed for noise, jitter and loss (default 1)", o.seed),
       sim::rig_config_flag("rig configuration, JSON (see --print-config)", o.rig),
       cli::switch_flag("print-config", "print the rig configuration in effect, as JSON, and exit", print_config),
-      {"mode", true, "auto (the hierarchy chooses), plane, structure or model: the mode shown when it can render",
-       [&](const std::string& v) -> std::expected<void, std::string> {
-         if (v == "auto") o.forced_mode.reset();
-         else if (v == "plane") o.forced_mode = predict::Mode::Plane;
-         else if (v == "structure") o.forced_mode = predict::Mode::Structure;
-         else if (v == "model") o.forced_mode = predict::Mode::Model;
-         else return std::unexpected(fmt::format("'{}' is not auto, plane, structure or model", v));
-         return {};
-       }},
+      sim::mode_flag(o.forced_mode),
       cli::switch_flag("save-frames", "write every displayed frame: truth | delayed | plane over structure | model | shown",
                        o.save_frames),
       cli::switch_flag("can-log", "log every frame on the simulated CAN bus to OUT/can.log (candump -L format)", o.can_log),

@@ -218,4 +218,16 @@ cli::Flag rig_config_flag(std::string help, RigConfig& target) {
           }};
 }
 
+cli::Flag mode_flag(std::optional<predict::Mode>& target) {
+  return {"mode", true, "auto (the hierarchy chooses), plane, structure or model: the mode shown when it can render",
+          [&target](const std::string& v) -> std::expected<void, std::string> {
+            if (v == "auto") target.reset();
+            else if (v == "plane") target = predict::Mode::Plane;
+            else if (v == "structure") target = predict::Mode::Structure;
+            else if (v == "model") target = predict::Mode::Model;
+            else return std::unexpected(fmt::format("'{}' is not auto, plane, structure or model", v));
+            return {};
+          }};
+}
+
 }  // namespace pd::sim

@@ -3,6 +3,7 @@
 // a JSON file (`pd-sim --config FILE`; `pd-sim --print-config` prints the defaults in the
 // same form). Unknown keys are errors, so a typo never silently falls back to a default.
 #include <expected>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -10,6 +11,7 @@
 #include "console/common/cli.h"
 #include "console/sim/kinematic_noise.h"
 #include "core/geometry/pose.h"
+#include "core/predict/predictor.h"
 
 namespace pd::sim {
 
@@ -46,5 +48,7 @@ std::expected<RigConfig, std::string> rig_config_from_json(const nlohmann::json&
 std::expected<RigConfig, std::string> load_rig_config(const std::string& path);
 // `--config FILE` for the programs that take a rig configuration.
 cli::Flag rig_config_flag(std::string help, RigConfig& target);
+// `--mode auto|plane|structure|model`: the mode shown whenever it can render (auto: none forced).
+cli::Flag mode_flag(std::optional<predict::Mode>& target);
 
 }  // namespace pd::sim

@@ -28,6 +28,12 @@ bool is_rigid_pose(const msg::Pose& m) {
          std::abs(qn - 1.0) <= 1e-3;
 }
 
+bool is_plausible_camera(const geo::CameraIntrinsics& k) {
+  return std::isfinite(k.fx) && std::isfinite(k.fy) && k.fx > 0 && k.fy > 0 && std::isfinite(k.cx) &&
+         std::isfinite(k.cy) && std::abs(k.k1) < 10 && std::abs(k.k2) < 10 && std::abs(k.k3) < 10 &&
+         std::abs(k.p1) < 1 && std::abs(k.p2) < 1;
+}
+
 msg::Pose to_msg(const geo::Pose& p) {
   msg::Pose m;
   const Eigen::Quaterniond q(p.linear());

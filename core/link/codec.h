@@ -21,6 +21,9 @@ std::expected<msg::Envelope, std::string> decode(std::string_view bytes);
 // Finite, with a unit quaternion: what a site may act on (a broken pose must never reach a
 // limiter or the arm).
 bool is_rigid_pose(const msg::Pose& m);
+// Finite focal lengths and centre, distortion within what any real lens has: what a site may
+// project with.
+bool is_plausible_camera(const geo::CameraIntrinsics& k);
 msg::Pose to_msg(const geo::Pose& p);
 geo::Pose from_msg(const msg::Pose& m);
 msg::Intrinsics to_msg(const geo::CameraIntrinsics& c);

@@ -158,8 +158,10 @@ void ZmqLink::send(msg::Envelope e) {
 void ZmqLink::enqueue_locked(msg::Envelope e, std::string to) {
   const bool handshake = e.has_hello() || e.has_hello_reply();
   const bool video = e.has_frame();
-  // Commands, arm states and clock exchanges mean something only now: stale once the peer is lost.
-  const bool control = e.has_command() || e.has_arm_state() || e.has_time_request() || e.has_time_reply();
+  // Commands, arm states and clock exchanges mean something only now: stale once the peer is
+  // lost. So do model updates: every connection starts again from a snapshot.
+  const bool control = e.has_command() || e.has_arm_state() || e.has_time_request() || e.has_time_reply() ||
+                       e.has_model_update() || e.has_model_resync();
   e.set_schema_version(config_.schema_version);
   e.set_session(session_);
   e.set_sequence(++sequence_);

@@ -90,8 +90,18 @@ void OperatorSite::receive() {
   for (auto& e : link_.receive()) {
     // A restarted remote: its clock and its camera's numbering start again.
     if (e.has_hello_reply() && e.session() != remote_session_) {
-      if (remote_session_ != 0) newest_.reset();
+      if (remote_session_ != 0) {
+        newest_.reset();
+        std::lock_guard lock(model_mutex_);
+        clear_model_ = true;   // a restarted remote sends its model afresh
+        pending_model_.clear();
+      }
       remote_session_ = e.session();
+    }
+    if (e.has_model_update()) {
+      std::lock_guard lock(model_mutex_);
+      pending_model_.push_back(std::move(*e.mutable_model_update()));
+      continue;
     }
     if (e.has_arm_state() && !anchored_ && e.arm_state().has_camera_pose() &&
         link::is_rigid_pose(e.arm_state().camera_pose()) && link_.peer_present()) {
@@ -102,10 +112,7 @@ void OperatorSite::receive() {
     if (!e.has_frame()) continue;
     const auto& f = e.frame();
     const geo::CameraIntrinsics k = link::from_msg(f.intrinsics());
-    const bool intrinsics_ok = std::isfinite(k.fx) && std::isfinite(k.fy) && k.fx > 0 && k.fy > 0 &&
-                               std::isfinite(k.cx) && std::isfinite(k.cy) && std::abs(k.k1) < 10 &&
-                               std::abs(k.k2) < 10 && std::abs(k.k3) < 10 && std::abs(k.p1) < 1 && std::abs(k.p2) < 1;
-    if (!intrinsics_ok) {
+    if (!link::is_plausible_camera(k)) {
       ++counters_.frames_rejected;
       last_error_ = fmt::format("frame {}: implausible intrinsics", f.sequence());
       continue;
@@ -128,9 +135,61 @@ void OperatorSite::receive() {
     r.capture_time = link::from_ns(f.capture_time_ns());
     if (const auto local = link_.peer_to_local_ns(f.capture_time_ns())) r.local_capture_time = link::from_ns(*local);
     r.sequence = f.sequence();
+    frame_poses_.emplace_back(r.capture_time, r.T_world_camera);
+    if (frame_poses_.size() > 1024) frame_poses_.erase(frame_poses_.begin());   // nobody takes them
     newest_ = std::move(r);
     ++counters_.frames_received;
   }
+}
+
+void OperatorSite::apply_model_updates() {
+  std::lock_guard lock(model_mutex_);
+  if (clear_model_) {
+    replica_.clear();
+    clear_model_ = false;
+  }
+  bool failed = false;
+  for (const auto& u : pending_model_) {
+    if (auto r = replica_.apply(u); r) {
+      ++counters_.model_updates;
+    } else {
+      model_error_ = r.error();
+      failed = true;
+    }
+  }
+  pending_model_.clear();
+  counters_.model_refused = replica_.counters().refused;
+  // Not following: ask for a snapshot at once after a refused update; otherwise (this
+  // connection's own snapshot lost) once it has had time to come. Then again every while.
+  const TimePoint now = clock_.now();
+  if (!replica_.resync_due() || !link_.peer_present()) {
+    unsynced_since_.reset();
+    return;
+  }
+  if (!unsynced_since_) unsynced_since_ = now;
+  if (!failed && now - *unsynced_since_ < kResyncRetry) return;
+  if (last_resync_ && now - *last_resync_ < kResyncRetry) return;
+  link::msg::Envelope req;
+  req.mutable_model_resync()->set_have_version(replica_.version());
+  req.mutable_model_resync()->set_reason(model_error_.empty() ? "no snapshot came" : model_error_);
+  link_.send(std::move(req));
+  last_resync_ = now;
+  ++counters_.model_resyncs;
+}
+
+std::shared_ptr<const predict::SceneModel> OperatorSite::model() const {
+  std::lock_guard lock(model_mutex_);
+  return replica_.model();
+}
+
+ModelReplicaCounters OperatorSite::model_counters() const {
+  std::lock_guard lock(model_mutex_);
+  return replica_.counters();
+}
+
+std::string OperatorSite::model_error() const {
+  std::lock_guard lock(model_mutex_);
+  return model_error_;
 }
 
 }  // namespace pd::site

@@ -1,10 +1,14 @@
 #pragma once
 // The operator site: reads the master, maps it to a desired camera pose, sends commands, and
 // keeps the newest frame from the remote site for the predictor.
+#include <mutex>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "core/link/transport.h"
 #include "core/predict/predictor.h"
+#include "core/site/model_sync.h"
 #include "core/teleop/teleop_mapping.h"
 #include "drivers/clock.h"
 #include "drivers/phantom/master_device.h"
@@ -22,6 +26,9 @@ struct OperatorCounters {
   uint64_t stale_frames = 0;      // older than one already held
   uint64_t commands_held = 0;     // not sent: no remote, or it has not said where the arm is
   uint64_t link_losses = 0;
+  uint64_t model_updates = 0;
+  uint64_t model_refused = 0;     // a gap or a malformed update
+  uint64_t model_resyncs = 0;     // snapshots asked for
 };
 
 class OperatorSite {
@@ -35,11 +42,18 @@ class OperatorSite {
   // Reads every master report that is due; call at the master's rate.
   void master_tick();
   void send_command();
-  // Takes what the link delivered.
+  // Takes what the link delivered. Model updates are only queued here (cheap).
   void receive();
+  // Applies the queued model updates (decoding keyframe images, rebuilding the model: some
+  // milliseconds), and asks for a snapshot when the model cannot follow. Safe to call on
+  // another thread than master_tick() and without the lock that guards the rest.
+  void apply_model_updates();
   const geo::Pose& desired() const { return teleop_.desired(); }
   bool clutched() const { return clutched_; }
   const std::optional<predict::ReceivedFrame>& newest_frame() const { return newest_; }
+  // The capture time and pose of every frame received since the last call (a view that
+  // shows only the newest still learns the poses of all, to align the model with them).
+  std::vector<std::pair<TimePoint, geo::Pose>> take_frame_poses() { return std::exchange(frame_poses_, {}); }
   const OperatorCounters& counters() const { return counters_; }
   const std::string& last_error() const { return last_error_; }
   TimePoint last_master_time() const { return last_master_time_; }
@@ -48,6 +62,12 @@ class OperatorSite {
   // Whether the remote has reported where the arm is since the link last came up (until then
   // no command is sent).
   bool anchored() const { return anchored_; }
+  // The remote's model as replicated here; null until its first snapshot arrived.
+  std::shared_ptr<const predict::SceneModel> model() const;
+  ModelReplicaCounters model_counters() const;
+  std::string model_error() const;
+  // Asks for a snapshot again when one asked for has not come by then.
+  static constexpr Duration kResyncRetry = std::chrono::seconds(1);
 
  private:
   Clock& clock_;
@@ -63,9 +83,16 @@ class OperatorSite {
   std::optional<TimePoint> last_tick_;
   std::optional<predict::ReceivedFrame> newest_;
   std::vector<uint8_t> pixels_;   // decoded frame, reused
+  std::vector<std::pair<TimePoint, geo::Pose>> frame_poses_;
   uint64_t remote_session_ = 0;
   bool anchored_ = false;   // teleop starts from the arm's reported pose, after every (re)connection
   uint64_t anchor_epoch_ = 0;
+  mutable std::mutex model_mutex_;   // the replica and what belongs to it
+  std::vector<link::msg::ModelUpdate> pending_model_;
+  bool clear_model_ = false;
+  ModelReplica replica_;
+  std::optional<TimePoint> last_resync_, unsynced_since_;
+  std::string model_error_;
   OperatorCounters counters_;
   std::string last_error_;
 };

@@ -18,7 +18,8 @@ RemoteSite::RemoteSite(Clock& clock, drivers::Arm& arm, drivers::Camera& camera,
       link_(link),
       config_(config),
       limiter_(config.limits, geo::Pose::Identity()),
-      target_(geo::Pose::Identity()) {}
+      target_(geo::Pose::Identity()),
+      publisher_(config.model) {}
 
 std::expected<void, std::string> RemoteSite::start() {
   if (auto r = arm_.configure(); !r) return std::unexpected(r.error());
@@ -43,6 +44,12 @@ void RemoteSite::take_commands() {
     if (e.has_hello() && e.session() != operator_session_) {
       operator_session_ = e.session();
       last_sequence_ = 0;
+      model_resync_ = true;   // a new console holds no model
+    }
+    if (e.has_model_resync()) {
+      ++counters_.model_resyncs;
+      model_resync_ = true;
+      continue;
     }
     if (!e.has_command()) continue;
     const auto& c = e.command();
@@ -161,13 +168,18 @@ void RemoteSite::camera_tick() {
   const drivers::Frame& frame = **f;
   const auto pose = camera_pose_at(frame.capture_time - config_.camera_latency);
   if (!pose) return;
+  send_frame(frame, *pose);
+  // After the frame is on its way: the reconstruction takes milliseconds the video must not wait.
   if (observer_) observer_(frame, *pose);
+}
+
+void RemoteSite::send_frame(const drivers::Frame& frame, const geo::Pose& pose) {
   link::msg::Envelope e;
   auto* m = e.mutable_frame();
   m->set_sequence(frame.sequence);
   m->set_camera_id(frame.camera_id);
   m->set_capture_time_ns(link::to_ns(frame.capture_time));
-  *m->mutable_camera_pose() = link::to_msg(*pose);
+  *m->mutable_camera_pose() = link::to_msg(pose);
   *m->mutable_intrinsics() = link::to_msg(config_.camera);
   if (auto r = link::set_frame_pixels(*m, frame.image.pixels, frame.image.width, frame.image.height,
                                       frame.image.channels == 3 ? config_.jpeg_quality : 0);
@@ -178,6 +190,24 @@ void RemoteSite::camera_tick() {
   }
   link_.send(std::move(e));
   ++counters_.frames_sent;
+}
+
+void RemoteSite::publish_model(const ModelContent& now) {
+  // Every connection starts from a snapshot: whatever was sent before may not have arrived.
+  const uint64_t epoch = link_.link_epoch();
+  if (model_resync_.exchange(false) || epoch != model_epoch_) {
+    publisher_.reset();
+    model_epoch_ = epoch;
+  }
+  if (!link_.peer_present() || clock_.now() < next_model_) return;
+  auto u = publisher_.update(now);
+  if (!u) return;
+  next_model_ = clock_.now() + config_.model_period;
+  ++counters_.model_updates;
+  if (u->snapshot()) ++counters_.model_snapshots;
+  link::msg::Envelope e;
+  *e.mutable_model_update() = std::move(*u);
+  link_.send(std::move(e));
 }
 
 void RemoteSite::set_error(std::string e) {

@@ -3,6 +3,7 @@
 // link, limits their speed, solves the arm's kinematics and drives the arm; stamps every
 // camera frame with the pose it was taken from and sends it to the operator.
 // control_tick() and camera_tick() may run on two threads (the arm's and the camera's).
+#include <atomic>
 #include <deque>
 #include <functional>
 #include <mutex>
@@ -11,6 +12,7 @@
 #include "core/geometry/arm_kinematics.h"
 #include "core/geometry/camera_model.h"
 #include "core/link/transport.h"
+#include "core/site/model_sync.h"
 #include "core/teleop/pose_limiter.h"
 #include "drivers/camera/camera.h"
 #include "drivers/clock.h"
@@ -27,6 +29,8 @@ struct RemoteConfig {
   // frame, a known exposure delay): the pose is taken at capture_time - camera_latency.
   Duration camera_latency{};
   int jpeg_quality = 80;   // frames on the link; 0: raw RGB
+  Duration model_period = std::chrono::milliseconds(100);   // model updates at most this often
+  ModelPublisherConfig model;
 };
 
 struct RemoteCounters {
@@ -40,6 +44,8 @@ struct RemoteCounters {
   uint64_t link_errors = 0;
   uint64_t peer_holds = 0;       // the operator went away: the arm was stopped where it was
   uint64_t encode_errors = 0;
+  uint64_t model_updates = 0, model_snapshots = 0;
+  uint64_t model_resyncs = 0;    // a console asked for a snapshot
 };
 
 class RemoteSite {
@@ -60,9 +66,14 @@ class RemoteSite {
   // tick's thread (the reconstruction's input).
   using FrameObserver = std::function<void(const drivers::Frame&, const geo::Pose& T_world_camera)>;
   void set_frame_observer(FrameObserver f) { observer_ = std::move(f); }
+  // Sends the console what changed in the model (a snapshot to a console that has none), at
+  // most every model_period; call with the model as it stands, on the camera tick's thread.
+  void publish_model(const ModelContent& now);
+  const ModelPublisher& model_publisher() const { return publisher_; }
 
  private:
   void take_commands();
+  void send_frame(const drivers::Frame& frame, const geo::Pose& pose);
   Clock& clock_;
   drivers::Arm& arm_;
   drivers::Camera& camera_;
@@ -84,6 +95,10 @@ class RemoteSite {
   mutable std::mutex error_mutex_;   // both threads report errors
   std::string last_error_;
   FrameObserver observer_;
+  ModelPublisher publisher_;
+  std::atomic<bool> model_resync_{false};   // set by the control thread, taken by the camera's
+  uint64_t model_epoch_ = 0;
+  TimePoint next_model_{};
 };
 
 }  // namespace pd::site

@@ -27,3 +27,6 @@ target_link_libraries(model_render_bench PRIVATE pd_predict pd_mocks)
 
 add_executable(link_bench link_bench.cpp)
 target_link_libraries(link_bench PRIVATE pd_link_net pd_sim)
+
+add_executable(model_sync_bench model_sync_bench.cpp)
+target_link_libraries(model_sync_bench PRIVATE pd_site)

@@ -12,16 +12,17 @@ cxx=${PD_FUZZ_CXX:-clang++-19}
 command -v "$cxx" >/dev/null || { echo "run_fuzz: $cxx not found (install clang-19 libclang-rt-19-dev: scripts/setup.sh deps)"; exit 1; }
 mkdir -p "$work"
 flags=(-std=c++23 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=undefined
-       -I"$src" -I"$build_dir" -isystem /usr/include/eigen3 -DNDEBUG -w)
+       -I"$src" -I"$build_dir" -isystem /usr/include/eigen3 -isystem /usr/include/opencv4 -DNDEBUG -w)
 libs=("$src"/firmware_iface/{puck_protocol,puck_properties,phantom_hid_report,candump,can_error,safety_pendant,puck_traffic}.cpp
       "$src"/firmware_iface/{hid_descriptor,hid_recording}.cpp
       "$src"/drivers/wam/{wam_driver,wam_config,wam_model,setpoint_limiter}.cpp
       "$src"/drivers/hid6dof/hid6dof_driver.cpp
       "$src"/mocks/wam/{sim_can_bus,sim_puck,sim_safety_puck,sim_arm}.cpp
-      "$src"/core/link/{codec,frame_codec,clock_sync}.cpp "$src"/drivers/camera/jpeg_codec.cpp
+      "$src"/core/link/{codec,frame_codec,clock_sync}.cpp "$src"/core/site/model_sync.cpp "$src"/drivers/camera/jpeg_codec.cpp
       "$src"/core/geometry/{pose,camera_model}.cpp "$build_dir"/core/link/messages.pb.cc)
 headers_changed() {   # headers_changed FILE: a header under the tested folders is newer than FILE
   [[ -n $(find "$src/firmware_iface" "$src/drivers" "$src/mocks/wam" "$src/core/link" "$src/core/geometry" \
+             "$src/core/site" "$src/core/predict" \
              "$build_dir/core/link" -newer "$1" \( -name '*.h' -o -name '*.def' \) -print -quit) ]]
 }
 # The libraries once, instrumented for coverage (fuzzer-no-link); each target links them.
@@ -42,7 +43,7 @@ build() {   # build NAME MAIN.cpp [defines...]
     return
   fi
   echo "run_fuzz: linking $name"
-  "$cxx" "${flags[@]}" -fsanitize=fuzzer "$@" "$main" "${objs[@]}" -lfmt -lprotobuf -lturbojpeg -o "$bin.tmp" && mv "$bin.tmp" "$bin"
+  "$cxx" "${flags[@]}" -fsanitize=fuzzer "$@" "$main" "${objs[@]}" -lfmt -lprotobuf -lturbojpeg -lopencv_core -o "$bin.tmp" && mv "$bin.tmp" "$bin"
 }
 build candump_fuzz "$src/tests/fuzz/candump_fuzz.cpp"
 build puck_frame_fuzz "$src/tests/fuzz/puck_frame_fuzz.cpp"
@@ -58,6 +59,8 @@ mkdir -p "$work/corpus/candump" "$work/corpus/puck_frame" "$work/corpus/wam_driv
 # Link: a command envelope (schema 1, sequence 3, a pose) and a frame envelope with a tiny raw image.
 printf '\x08\x01\x18\x03\x52\x0d\x08\x07\x12\x09\x21\x00\x00\x00\x00\x00\x00\xf0\x3f' > "$work/corpus/link_envelope/seed1"
 printf '\x08\x01\x18\x04\x5a\x14\x08\x01\x2a\x04\x08\x02\x10\x01\x30\x00\x3a\x06\x01\x02\x03\x04\x05\x06' > "$work/corpus/link_envelope/seed2"
+# A model snapshot of one point at the origin (schema 2).
+printf '\x08\x02\x8a\x01\x13\x18\x01\x22\x01\x01\x2a\x0c\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00' > "$work/corpus/link_envelope/seed3"
 # HID: the boot mouse with a report; the split SpaceMouse's descriptor with two reports; a recording.
 printf '\x19\x05\x01\x09\x02\xa1\x01\x09\x01\xa1\x00\x05\x09\x19\x01\x29\x03\x15\x00\x25\x01\x95\x03\x75\x01\x81\x02\x95\x01\x75\x05\x81\x01\x05\x01\x09\x30\x09\x31\x15\x81\x25\x7f\x75\x08\x95\x02\x81\x06\xc0\xc0\x05\xfb\x64' > "$work/corpus/hid_descriptor/seed1"
 printf '\x31\x05\x01\x09\x08\xa1\x01\x85\x01\x16\xa2\xfe\x26\x5e\x01\x09\x30\x09\x31\x09\x32\x09\x33\x09\x34\x09\x35\x75\x10\x95\x06\x81\x02\x05\x09\x19\x01\x29\x02\x15\x00\x25\x01\x75\x01\x95\x02\x81\x02\xc0\x0d\x01\x2d\x00\x00\x00\x28\x00\x00\x00\x00\x00\xee\xff\x01\xee' > "$work/corpus/hid_master/seed1"

@@ -10,6 +10,7 @@
 #include <numbers>
 
 #include "core/link/sim_link.h"
+#include "core/site/model_sync.h"
 #include "core/site/operator_site.h"
 #include "drivers/hid/hid_connection.h"
 #include "drivers/hid6dof/hid6dof_driver.h"
@@ -187,6 +188,58 @@ TEST(MasterOverHid, CommandsStartFromTheArmsReportedPoseAndStopWhileTheRemoteIsA
   tick(0.2);
   EXPECT_GT(commands_at_remote(), 10);
   EXPECT_LT(from(held), from(arm));
+}
+
+TEST(MasterOverHid, TheConsoleAsksForAModelSnapshotWhenItsOwnWasLostOrAnUpdateDoesNotFollow) {
+  PhantomRig rig;
+  auto resyncs = [&] {
+    int n = 0;
+    for (const auto& e : rig.link.remote_end().receive()) n += e.has_model_resync();
+    return n;
+  };
+  auto run = [&](double s) {
+    int asked = 0;
+    for (const TimePoint until = rig.clock.now() + from_seconds(s); rig.clock.now() < until;) {
+      rig.clock.advance_to(rig.clock.now() + kMs);
+      rig.op.receive();
+      rig.op.apply_model_updates();
+      asked += resyncs();
+    }
+    return asked;
+  };
+  auto send = [&](link::msg::ModelUpdate u) {
+    link::msg::Envelope e;
+    *e.mutable_model_update() = std::move(u);
+    rig.link.remote_end().send(e);
+  };
+  site::ModelContent c;
+  c.version = 1;
+  c.points = {{1, {0, 0, 0}}, {2, {0.1, 0, 0}}};
+  site::ModelPublisher pub;
+  // The connection's snapshot never arrives: after a while the console asks, and again.
+  (void)pub.update(c);
+  EXPECT_EQ(run(0.5), 0) << "it gives the snapshot time to come";
+  EXPECT_EQ(run(0.7), 1);   // asked at 1 s, there 0.15 s later
+  EXPECT_EQ(run(1.0), 1) << "and asks again while none comes";
+  EXPECT_FALSE(rig.op.model());
+  // The remote answers with a snapshot (over the 0.3 s link): the console follows, and stops asking.
+  pub.reset();
+  send(*pub.update(c));
+  run(0.4);
+  ASSERT_TRUE(rig.op.model());
+  EXPECT_EQ(rig.op.model()->points.size(), 2u);
+  EXPECT_EQ(run(2.0), 0);
+  // A delta lost on the way: the next one does not follow, and the console asks at once.
+  c.version = 2;
+  c.points.push_back({3, {0.2, 0, 0}});
+  (void)pub.update(c);
+  c.version = 3;
+  c.points.push_back({4, {0.3, 0, 0}});
+  send(*pub.update(c));
+  EXPECT_EQ(run(0.35), 1);
+  EXPECT_EQ(rig.op.model()->points.size(), 2u) << "the model held stays as it was";
+  EXPECT_EQ(rig.op.model_counters().refused, 1u);
+  EXPECT_NE(rig.op.model_error().find("gap"), std::string::npos) << rig.op.model_error();
 }
 
 TEST(MasterOverHid, APowerCycledBridgeMustBeHomedAgainBeforeItMovesTheCamera) {

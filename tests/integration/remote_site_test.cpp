@@ -166,5 +166,67 @@ TEST_F(RemoteSiteTest, ASilentOperatorLinkStopsTheArm) {
   EXPECT_LT(std::abs(arm.qd()[0]), 1e-3);
 }
 
+TEST_F(RemoteSiteTest, TheModelGoesAsASnapshotThenDeltasAndAsASnapshotAgainAfterAResyncOrAReconnection) {
+  auto updates = [&] {
+    std::vector<link::msg::ModelUpdate> out;
+    for (auto& e : net.operator_end().receive())
+      if (e.has_model_update()) out.push_back(e.model_update());
+    return out;
+  };
+  auto later = [&](int ms) { clock.advance_to(clock.now() + std::chrono::milliseconds(ms)); };
+  ModelContent c;
+  c.version = 1;
+  c.points = {{1, {0, 0, 0}}, {2, {0.1, 0, 0}}};
+  remote->publish_model(c);
+  auto u = updates();
+  ASSERT_EQ(u.size(), 1u);
+  EXPECT_TRUE(u[0].snapshot());
+  EXPECT_EQ(u[0].point_ids_size(), 2);
+
+  // A change within the update period waits for it; then only the change goes.
+  c.version = 2;
+  c.points.push_back({3, {0.2, 0, 0}});
+  later(20);
+  remote->publish_model(c);
+  EXPECT_TRUE(updates().empty());
+  later(100);
+  remote->publish_model(c);
+  u = updates();
+  ASSERT_EQ(u.size(), 1u);
+  EXPECT_FALSE(u[0].snapshot());
+  EXPECT_EQ(u[0].base_version(), 1u);
+  EXPECT_EQ(u[0].point_ids_size(), 1);
+
+  // The console asks for a resync: the next update is a snapshot, though nothing changed.
+  link::msg::Envelope req;
+  req.mutable_model_resync()->set_have_version(1);
+  net.operator_end().send(req);
+  run(0.01);
+  later(150);
+  remote->publish_model(c);
+  u = updates();
+  ASSERT_EQ(u.size(), 1u);
+  EXPECT_TRUE(u[0].snapshot());
+  EXPECT_EQ(u[0].point_ids_size(), 3);
+  EXPECT_EQ(remote->counters().model_resyncs, 1u);
+
+  // Nobody there: nothing is sent. Back on a new connection: a snapshot.
+  remote_end.present = false;
+  c.version = 3;
+  c.points.push_back({4, {0.3, 0, 0}});
+  later(150);
+  remote->publish_model(c);
+  EXPECT_TRUE(updates().empty());
+  remote_end.present = true;
+  remote_end.epoch = 2;
+  later(150);
+  remote->publish_model(c);
+  u = updates();
+  ASSERT_EQ(u.size(), 1u);
+  EXPECT_TRUE(u[0].snapshot());
+  EXPECT_EQ(u[0].point_ids_size(), 4);
+  EXPECT_EQ(remote->counters().model_snapshots, 3u);
+}
+
 }  // namespace
 }  // namespace pd::site

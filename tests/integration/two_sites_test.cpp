@@ -1,6 +1,7 @@
 // pd-remote and pd-console as two processes on loopback, on the mock rig: the standard run
-// against pd-sim's, a console killed with SIGKILL, an unlisted key, a 5 s outage of the
-// network between them, and a remote restarted under a running console.
+// against pd-sim's (the model crossing the link), a console killed with SIGKILL, an unlisted
+// key, a 5 s outage of the network between them, and a remote killed and restarted under a
+// running console, its map reloaded.
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -9,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -183,6 +185,25 @@ TEST_F(TwoSites, TheStandardRunAgreesWithPdSim) {
   }
   // The prediction still pays over the network.
   EXPECT_GT(c["modes"]["plane"]["psnr_db_moving"].get<double>(), c["modes"]["delayed"]["psnr_db_moving"].get<double>() + 3);
+  // The model crossed the link (a snapshot, then deltas, none refused), the console rose to
+  // it, and it predicts as pd-sim's does. Here the remote's reconstruction runs in real time
+  // on a machine the console's rendering shares, and its mapper skips keyframes while busy,
+  // which pd-sim's simulated clock never makes it do: fewer keyframes, a wider tolerance
+  // (21.8-23.0 dB here against pd-sim's 23.3).
+  EXPECT_GT(c["model"]["updates"].get<int>(), 5);
+  EXPECT_EQ(c["model"]["snapshots"].get<int>(), 1);
+  EXPECT_EQ(c["model"]["refused"].get<int>(), 0);
+  EXPECT_GT(c["model"]["keyframes"].get<int>(), 5);
+  EXPECT_GT(c["mode_frames"].value("model", 0), 0) << "the console never showed the model";
+  const double cm = c["modes"]["model"]["psnr_db_moving"], sm = s["modes"]["model"]["psnr_db_moving"];
+  EXPECT_NEAR(cm, sm, 2.0) << "model: PSNR (moving) of the two-process run against pd-sim's";
+  EXPECT_GT(cm, c["modes"]["plane"]["psnr_db_moving"].get<double>() + 1.0) << "the model pays over the network too";
+  std::printf("two sites: moving views %d; PSNR moving delayed %.2f/%.2f, plane %.2f/%.2f, model %.2f/%.2f "
+              "(console/pd-sim); model updates %d, keyframes %d\n",
+              c["moving_frames"].get<int>(), c["modes"]["delayed"]["psnr_db_moving"].get<double>(),
+              s["modes"]["delayed"]["psnr_db_moving"].get<double>(), c["modes"]["plane"]["psnr_db_moving"].get<double>(),
+              s["modes"]["plane"]["psnr_db_moving"].get<double>(), cm, sm, c["model"]["updates"].get<int>(),
+              c["model"]["keyframes"].get<int>());
   const auto& l = c["link"];
   EXPECT_NEAR(l["rtt_ms"].get<double>(), 300.0, 30.0);
   EXPECT_LT(std::abs(l["offset_ms"].get<double>()), l["offset_bound_ms"].get<double>());
@@ -304,27 +325,57 @@ TEST_F(TwoSites, AFiveSecondOutageHoldsTheArmAndBothSidesComeBack) {
   EXPECT_GT(c["link"]["views_while_lost"].get<int>(), 20) << "views went on, showing the last frame";
   EXPECT_EQ(c["link"]["state"], "up");
   EXPECT_EQ(c["link"]["duplicates"].get<int>(), 0);
+  // The model resynced after the outage: a snapshot on each connection, nothing refused.
+  EXPECT_GE(c["model"]["snapshots"].get<int>(), 2);
+  EXPECT_EQ(c["model"]["refused"].get<int>(), 0);
 }
 
-TEST_F(TwoSites, ARestartedRemoteGetsItsConsoleBack) {
-  Child console(console_args(16, (dir / "console").string()), dir / "console.log");
+// The last "map saved" line's keyframe count (what the remote says is on disk), or -1.
+int saved_keyframes(const std::string& log) {
+  int n = -1;
+  for (size_t at = log.find("map saved to"); at != std::string::npos; at = log.find("map saved to", at + 1)) {
+    const size_t colon = log.find(": ", at);
+    if (colon != std::string::npos) n = std::atoi(log.c_str() + colon + 2);
+  }
+  return n;
+}
+
+TEST_F(TwoSites, ARemoteKilledAndRestartedReloadsItsMapAndGetsItsConsoleBack) {
+  const std::string map = (dir / "remote.map").string();
+  auto ra = remote_args(60);
+  ra.insert(ra.end(), {"--map", map, "--save-every", "1"});
+  Child console(console_args(22, (dir / "console").string()), dir / "console.log");
+  int on_disk = -1;
   {
-    Child remote(remote_args(60), dir / "remote1.log");
+    Child remote(ra, dir / "remote1.log");
     ASSERT_TRUE(wait_for_text(dir / "console.log", "connected to", 30s)) << read_file(dir / "console.log");
-    std::this_thread::sleep_for(2s);
-    remote.signal(SIGTERM);
-    ASSERT_EQ(remote.wait(30s), 0);
+    // The motion makes keyframes; wait until the remote says some are on disk, then kill it
+    // without warning.
+    const auto until = Clock::now() + 20s;
+    while (Clock::now() < until && saved_keyframes(read_file(dir / "remote1.log")) < 3) std::this_thread::sleep_for(50ms);
+    on_disk = saved_keyframes(read_file(dir / "remote1.log"));
+    ASSERT_GE(on_disk, 3) << read_file(dir / "remote1.log");
+    remote.signal(SIGKILL);
+    ASSERT_EQ(remote.wait(10s), 128 + SIGKILL);
   }
   ASSERT_TRUE(wait_for_text(dir / "console.log", "link lost", 5s)) << read_file(dir / "console.log");
-  Child remote(remote_args(60), dir / "remote2.log");
+  Child remote(ra, dir / "remote2.log");
+  ASSERT_TRUE(wait_for_text(dir / "remote2.log", "loaded", 30s)) << read_file(dir / "remote2.log");
+  const std::string log2 = read_file(dir / "remote2.log");
+  const int loaded = std::atoi(log2.c_str() + log2.find(": ", log2.find("loaded")) + 2);
+  EXPECT_GE(loaded, on_disk) << "every keyframe reported saved is back\n" << log2;
   ASSERT_TRUE(wait_for_text(dir / "console.log", "link back", 20s)) << read_file(dir / "console.log");
   EXPECT_EQ(console.wait(60s), 0) << read_file(dir / "console.log");
   remote.signal(SIGTERM);
-  ASSERT_EQ(remote.wait(30s), 0);
+  ASSERT_EQ(remote.wait(30s), 0) << read_file(dir / "remote2.log");
   EXPECT_NE(read_file(dir / "remote2.log").find("link up"), std::string::npos);
   const auto c = nlohmann::json::parse(read_file(dir / "console" / "metrics.json"));
   EXPECT_EQ(c["link"]["state"], "up");
   EXPECT_GT(c["counters"]["operator.frames_received"].get<double>(), 200) << "frames from both remotes";
+  // The restarted remote's model reached the console as a snapshot, its reloaded keyframes in it.
+  EXPECT_GE(c["model"]["snapshots"].get<int>(), 2) << "one from each remote";
+  EXPECT_GE(c["model"]["keyframes"].get<int>(), loaded);
+  EXPECT_EQ(c["model"]["refused"].get<int>(), 0);
 }
 
 }  // namespace

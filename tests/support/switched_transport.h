@@ -11,7 +11,9 @@ class SwitchedTransport final : public link::Transport {
   void send(link::msg::Envelope e) override { inner_.send(std::move(e)); }
   std::vector<link::msg::Envelope> receive() override { return inner_.receive(); }
   bool peer_present() const override { return present; }
+  uint64_t link_epoch() const override { return epoch; }
   bool present = true;
+  uint64_t epoch = 1;   // a network link counts each time it comes up
 
  private:
   link::Transport& inner_;

@@ -213,7 +213,9 @@ TEST(ZmqLink, HandshakesAndCarriesBothWays) {
   ASSERT_EQ(count_if(at_remote, &msg::Envelope::has_command), 5u);
   uint64_t expect = 1;
   for (const auto& e : at_remote) {
-    if (e.has_command()) EXPECT_EQ(e.command().sequence(), expect++);
+    if (e.has_command()) {
+      EXPECT_EQ(e.command().sequence(), expect++);
+    }
   }
   (*remote)->send(arm_state(5));
   const auto at_op = collect(**op, [](const auto& v) { return count_if(v, &msg::Envelope::has_arm_state) == 1; });
@@ -457,8 +459,11 @@ TEST(ZmqLink, AFiveSecondOutageIsNoticedAndBothEndsReconnectByThemselves) {
   (*op)->send(command(11));
   const auto got = collect(**remote, [](const auto& v) { return count_if(v, &msg::Envelope::has_command) >= 1; });
   ASSERT_EQ(count_if(got, &msg::Envelope::has_command), 1u);
-  for (const auto& e : got)
-    if (e.has_command()) EXPECT_EQ(e.command().sequence(), 11u);
+  for (const auto& e : got) {
+    if (e.has_command()) {
+      EXPECT_EQ(e.command().sequence(), 11u);
+    }
+  }
   EXPECT_EQ((*op)->status().counters.dropped_stale, 10u);
   EXPECT_EQ(count_if(got, &msg::Envelope::has_hello), 1u) << "the site is told the console is back";
   EXPECT_EQ((*remote)->status().counters.duplicates, 0u);

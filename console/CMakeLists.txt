@@ -38,7 +38,11 @@ target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks pd_maste
 # The two sites as two programs over the network link (ZeroMQ, CURVE).
 add_library(pd_link_flags STATIC common/link_flags.cpp)
 target_link_libraries(pd_link_flags PUBLIC pd_cli pd_link_net)
+# The real remote rig: the WAM on SocketCAN, the elbow camera on V4L2, the WAM's kinematics.
+add_library(pd_wam_rig STATIC remote/wam_rig.cpp)
+target_link_libraries(pd_wam_rig PUBLIC pd_geometry pd_linux_backends)
+target_include_directories(pd_wam_rig PUBLIC ${PROJECT_SOURCE_DIR})
 add_executable(pd-remote remote/pd_remote_main.cpp)
-target_link_libraries(pd-remote PRIVATE pd_sim pd_link_flags)
+target_link_libraries(pd-remote PRIVATE pd_sim pd_link_flags pd_wam_rig)
 add_executable(pd-console operator/pd_console_main.cpp)
 target_link_libraries(pd-console PRIVATE pd_sim pd_link_flags)

@@ -2,7 +2,8 @@
 add_library(pd_geometry STATIC
   geometry/pose.cpp
   geometry/camera_model.cpp
-  geometry/arm_kinematics.cpp)
+  geometry/arm_kinematics.cpp
+  geometry/chain_kinematics.cpp)
 target_link_libraries(pd_geometry PUBLIC Eigen3::Eigen)
 target_include_directories(pd_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 

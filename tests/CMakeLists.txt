@@ -46,10 +46,13 @@ set(PD_TEST_LIBS pd_mocks pd_predict)
 pd_test(render_test integration/scene_render_test.cpp integration/camera_mock_test.cpp
         integration/model_render_test.cpp)
 
-set(PD_TEST_LIBS pd_site pd_mocks)
+set(PD_TEST_LIBS pd_site pd_mocks pd_wam_rig)
 pd_test(remote_site_test integration/remote_site_test.cpp)
 pd_test(model_sync_test unit/model_sync_test.cpp)
 pd_test(master_hid_test integration/master_hid_test.cpp)
+
+set(PD_TEST_LIBS pd_wam_rig)
+pd_test(wam_kinematics_test unit/wam_kinematics_test.cpp)
 
 set(PD_TEST_LIBS pd_calib pd_mocks)
 pd_test(calibration_test unit/calibration_test.cpp)
@@ -118,10 +121,16 @@ add_executable(kernel_hidapi_test kernel/hidapi_uhid_test.cpp)
 target_link_libraries(kernel_hidapi_test PRIVATE GTest::gtest_main pd_linux_backends)
 add_executable(kernel_v4l2_test kernel/v4l2_vivid_test.cpp)
 target_link_libraries(kernel_v4l2_test PRIVATE GTest::gtest_main pd_linux_backends)
+# pd-remote on its real backends (the WAM on vcan0 with pd-mockd's pucks, the camera on vivid),
+# with the test as its console over the network link.
+add_executable(kernel_pd_remote_test kernel/pd_remote_wam_test.cpp)
+target_link_libraries(kernel_pd_remote_test PRIVATE GTest::gtest_main pd_wam_rig pd_link_net)
 add_test(NAME kernel_vm_socketcan_hidapi_and_v4l2
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 300 tool:$<TARGET_FILE:pd-mockd> tool:$<TARGET_FILE:pd-diag>
-    $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test> $<TARGET_FILE:kernel_v4l2_test>)
-set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 450 COST 5000)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 420 tool:$<TARGET_FILE:pd-mockd> tool:$<TARGET_FILE:pd-diag>
+    tool:$<TARGET_FILE:pd-remote>
+    $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test> $<TARGET_FILE:kernel_v4l2_test>
+    $<TARGET_FILE:kernel_pd_remote_test>)
+set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 600 COST 5000)
 # The harness must fail when a guest test fails.
 add_executable(kernel_harness_canary_test kernel/harness_canary_test.cpp)
 target_link_libraries(kernel_harness_canary_test PRIVATE GTest::gtest_main)
@@ -169,6 +178,10 @@ add_test(NAME pd_remote_cli_bad_key_file COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TA
   -DARGS=--key\;/nonexistent/remote.key\;--allow\;x.pub -DEXPECT_RC=2 -DEXPECT_TEXT=/nonexistent/remote.key -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_remote_cli_bad_delay COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-remote>
   -DARGS=--add-delay\;soon -DEXPECT_RC=2 -DEXPECT_TEXT=--add-delay -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_remote_cli_real_rig_needs_a_camera COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-remote>
+  -DARGS=--can\;vcan0 -DEXPECT_RC=2 -DEXPECT_TEXT=--camera -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_remote_cli_unknown_arm COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-remote>
+  -DARGS=--arm\;puma560 -DEXPECT_RC=2 -DEXPECT_TEXT=puma560 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_console_cli_needs_the_server_key COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-console>
   -DARGS=--key\;/nonexistent/console.key -DEXPECT_RC=2 -DEXPECT_TEXT=--key -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_console_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-console>

@@ -1,7 +1,9 @@
 // pd-mockd: the mock WAM (simulated pucks, safety puck and arm physics) served on a real CAN
 // interface, as its own process, so that the real driver in another process (pd-remote, the
 // kernel tests, pd-diag wam) talks to it through SocketCAN exactly as to the arm on the rig.
-//   pd-mockd --bus socketcan:IFACE [--arm wam4|wam7] [--duration S]
+//   pd-mockd --bus socketcan:IFACE [--arm wam4|wam7] [--duration S] [--activate-after S]
+// The simulated pendant's Shift-Activate (motor power on, as the person at the rig presses it)
+// comes --activate-after seconds after start, or whenever pd-mockd gets SIGUSR1.
 #include <atomic>
 #include <csignal>
 #include <thread>
@@ -14,12 +16,13 @@
 
 namespace {
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_activate{false};
 }
 
 int main(int argc, char** argv) {
   using namespace pd;
   std::string bus_spec, arm = "wam4";
-  double duration = 0;
+  double duration = 0, activate_after = -1;
   const std::vector<cli::Flag> flags = {
       {"bus", true, "socketcan:IFACE", [&](const std::string& v) -> std::expected<void, std::string> {
          if (!v.starts_with("socketcan:") || v.size() <= 10) return std::unexpected(std::string("expected socketcan:IFACE"));
@@ -37,6 +40,8 @@ int main(int argc, char** argv) {
          duration = *d;
          return {};
        }},
+      cli::number_flag("activate-after", "press Shift-Activate on the simulated pendant this many seconds after start "
+                       "(default: never; SIGUSR1 presses it too)", activate_after, 0, 1e7),
   };
   if (auto r = cli::parse(argc, argv, flags); !r) {
     fmt::print(stderr, "pd-mockd: {}\n", r.error());
@@ -64,7 +69,18 @@ int main(int argc, char** argv) {
       g_stop = true;
     });
   fmt::print(stderr, "pd-mockd: the simulated {} on {} (pucks in RESET, as at power-up)\n", arm, iface);
-  const auto c = mocks::serve_pucks(**bus, sim, clock, g_stop);
+  std::signal(SIGUSR1, [](int) { g_activate = true; });
+  const TimePoint started = clock.now();
+  bool activated_by_time = false;
+  const auto c = mocks::serve_pucks(**bus, sim, clock, g_stop, [&](mocks::SimArm& arm) {
+    const bool due = activate_after >= 0 && !activated_by_time && clock.now() - started >= from_seconds(activate_after);
+    if (!due && !g_activate.exchange(false)) return;
+    activated_by_time |= due;
+    if (auto* safety = arm.safety()) {
+      safety->shift_activate();
+      fmt::print(stderr, "pd-mockd: Shift-Activate pressed on the pendant\n");
+    }
+  });
   if (timer.joinable()) timer.join();
   fmt::print(stderr, "pd-mockd: {} frames from the host, {} replies, {} receive and {} send errors\n", c.from_host,
              c.to_host, c.receive_errors, c.send_errors);

@@ -1,10 +1,12 @@
 // pd-remote: the remote site (the robot computer) as its own program, serving one operator
 // console over the network link: the arm on CAN, the camera on it, frames to the console.
-// Here the rig is the mock one (the camera carrier on simulated pucks, the mock camera),
-// run on the real clock. The reconstruction runs on the camera's frames and its model goes
+// The rig is the mock one (the camera carrier on simulated pucks, the mock camera, on the
+// real clock), or with --can and --camera the real one: the WAM on SocketCAN and the elbow
+// camera on V4L2. The reconstruction runs on the camera's frames and its model goes
 // to the console; with --map the map (keyframes, their images, the points) is saved as it
 // grows and loaded back when pd-remote starts again.
 //   pd-remote --key remote.key --allow console.pub [--listen tcp://*:5570] [--map FILE] [--duration S]
+//             [--can can0 --arm wam4|wam7 --camera /dev/video0]
 #include <unistd.h>
 
 #include <atomic>
@@ -22,6 +24,7 @@
 #include "console/common/link_flags.h"
 #include "console/sim/kinematic_noise.h"
 #include "console/sim/mock_remote_rig.h"
+#include "console/remote/wam_rig.h"
 #include "console/sim/rig_config.h"
 #include "core/render/egl_context.h"
 #include "core/site/remote_site.h"
@@ -39,6 +42,7 @@ int main(int argc, char** argv) {
   int width = 640, height = 480;
   uint64_t seed = 1;
   std::string trace_path, map_path;
+  remote::WamRigOptions real;
   double save_every = 5;
   bool help = false;
   std::vector<cli::Flag> flags = console::link_flags(lf, link::LinkRole::Remote);
@@ -51,6 +55,17 @@ int main(int argc, char** argv) {
       cli::number_flag("status-every", "seconds between status lines on stderr (0: none; default 2)", status_every, 0, 3600),
       cli::text_flag("map", "the map file: loaded at start when it exists, saved as the map grows and at exit", map_path),
       cli::number_flag("save-every", "seconds between saves of a changed map (default 5)", save_every, 0.5, 3600),
+      cli::text_flag("can", "the real WAM on this SocketCAN interface (with --camera; default: the mock rig)",
+                     real.can_interface),
+      {"arm", true, "the real arm: wam4 (default) or wam7", [&](const std::string& v) -> std::expected<void, std::string> {
+         if (v != "wam4" && v != "wam7") return std::unexpected(fmt::format("'{}' is not wam4 or wam7", v));
+         real.arm = v;
+         return {};
+       }},
+      cli::number_flag("control-hz", "the real arm's control rate (default 500; lower on a machine that cannot keep it)",
+                       real.control_hz, 10, 1000),
+      cli::text_flag("camera", "the real elbow camera: a V4L2 device, /dev/videoN or /dev/v4l/by-id/... (with --can)",
+                     real.camera_device),
       cli::text_flag("trace", "every control cycle to FILE: time, link, hold, the camera's true position (CSV)", trace_path),
       cli::switch_flag("help", "this text", help),
   });
@@ -60,12 +75,21 @@ int main(int argc, char** argv) {
   }
   if (help) {
     fmt::print("{}", cli::usage("pd-remote",
-                                "The remote site: the arm and the camera (the mock rig), serving one operator console\n"
-                                "over an encrypted, authenticated ZeroMQ link. Only consoles whose public keys are\n"
-                                "listed with --allow get through.",
+                                "The remote site: the arm, the camera and the reconstruction (the mock rig, or the\n"
+                                "WAM and the elbow camera with --can and --camera), serving one operator console over an\n"
+                                "encrypted, authenticated ZeroMQ link. Only consoles whose public keys are listed with\n"
+                                "--allow get through.",
                                 flags));
     return 0;
   }
+  if (real.can_interface.empty() != real.camera_device.empty()) {
+    fmt::print(stderr, "pd-remote: {}: the real rig needs both --can and --camera\n",
+               real.can_interface.empty() ? "--can" : "--camera");
+    return 2;
+  }
+  const bool real_rig = !real.can_interface.empty();
+  real.width = width;
+  real.height = height;
   auto net = console::network_config(lf, link::LinkRole::Remote, "pd-remote", seed);
   if (!net) {
     fmt::print(stderr, "pd-remote: {}\n", net.error());
@@ -78,23 +102,53 @@ int main(int argc, char** argv) {
   }
 
   OffsetClock clock(from_seconds(clock_offset));
-  // The camera renders on this thread (its GL context is current here); the arm runs on its own.
-  auto gl = render::EglContext::create_headless();
-  if (!gl) {
-    fmt::print(stderr, "pd-remote: the mock camera's renderer: {}\n", gl.error());
-    return 1;
-  }
+  // The mock camera renders on this thread (its GL context is current here); the arm runs on
+  // its own. The real rig needs no GL.
+  std::unique_ptr<render::EglContext> gl;
   std::mutex pose_mutex;
   geo::Pose true_pose = rig.home();
-  auto mock = sim::MockRemoteRig::create(rig, clock, width, height, seed, [&] {
-    std::lock_guard lock(pose_mutex);
-    return true_pose;
-  });
-  if (!mock) {
-    fmt::print(stderr, "pd-remote: the mock rig: {}\n", mock.error());
-    return 1;
+  std::unique_ptr<sim::MockRemoteRig> mock;
+  std::unique_ptr<remote::WamRig> wam_rig;
+  drivers::WamDriver* wam = nullptr;
+  drivers::CameraDriver* camera_driver = nullptr;
+  const geo::ArmKinematics* kinematics = nullptr;
+  geo::CameraIntrinsics camera;
+  if (real_rig) {
+    auto r = remote::open_wam_rig(real, clock);
+    if (!r) {
+      fmt::print(stderr, "pd-remote: the real rig: {} (is the interface up, `ip link set {} up type can bitrate "
+                 "1000000`? is the camera there, `pd-diag camera list`?)\n",
+                 r.error(), real.can_interface);
+      return 1;
+    }
+    wam_rig = std::move(*r);
+    wam = wam_rig->wam.get();
+    camera_driver = wam_rig->camera_driver.get();
+    kinematics = wam_rig->kinematics.get();
+    camera = wam_rig->camera;
+  } else {
+    auto context = render::EglContext::create_headless();
+    if (!context) {
+      fmt::print(stderr, "pd-remote: the mock camera's renderer: {}\n", context.error());
+      return 1;
+    }
+    gl = std::move(*context);
+    auto m = sim::MockRemoteRig::create(rig, clock, width, height, seed, [&] {
+      std::lock_guard lock(pose_mutex);
+      return true_pose;
+    });
+    if (!m) {
+      fmt::print(stderr, "pd-remote: the mock rig: {}\n", m.error());
+      return 1;
+    }
+    mock = std::move(*m);
+    wam = mock->wam.get();
+    camera_driver = mock->camera_driver.get();
+    kinematics = &mock->kinematics;
+    camera = mock->camera;
   }
-  sim::MockRemoteRig& m = **mock;
+  // Where the camera is: the mock's truth, or on the real rig what the joints say.
+  auto camera_now = [&] { return mock ? mock->true_camera_pose() : kinematics->camera_pose(wam->state().q); };
   auto link = link::ZmqLink::open(link::LinkRole::Remote, *net, clock);
   if (!link) {
     const bool bind = link.error().starts_with("bind");
@@ -103,16 +157,16 @@ int main(int argc, char** argv) {
     return 1;
   }
   site::RemoteConfig rc;
-  rc.camera = m.camera;
+  rc.camera = camera;
   rc.jpeg_quality = rig.link_jpeg_quality;
-  site::RemoteSite remote(clock, *m.wam, *m.camera_driver, m.kinematics, **link, rc);
+  site::RemoteSite remote(clock, *wam, *camera_driver, *kinematics, **link, rc);
 
-  // The reconstruction on every frame, with the arm's idea of the camera pose (the mock
-  // arm's kinematic errors, as pd-sim has them); its model goes to the console.
+  // The reconstruction on every frame, with the arm's idea of the camera pose (on the mock
+  // rig with the arm's kinematic errors, as pd-sim has them); its model goes to the console.
   std::unique_ptr<site::RemoteModel> model;
   sim::NoisyKinematics noisy(rig.kinematic_noise, seed);
   if (rig.recon_enabled) {
-    model = std::make_unique<site::RemoteModel>(sim::remote_model_config(rig, m.camera));
+    model = std::make_unique<site::RemoteModel>(sim::remote_model_config(rig, camera));
     std::error_code ec;
     if (!map_path.empty() && !std::filesystem::exists(map_path, ec)) {
       // Found out now, not at the first save seconds later: the folder must take the file.
@@ -136,7 +190,7 @@ int main(int argc, char** argv) {
     remote.set_frame_observer([&](const drivers::Frame& f, const geo::Pose& T_kinematic) {
       const cv::Mat rgb(f.image.height, f.image.width, f.image.channels == 3 ? CV_8UC3 : CV_8UC1,
                         const_cast<uint8_t*>(f.image.pixels.data()));
-      model->process(rgb, f.capture_time, noisy.report(T_kinematic));
+      model->process(rgb, f.capture_time, mock ? noisy.report(T_kinematic) : T_kinematic);
       remote.publish_model(*model->content());
     });
   } else if (!map_path.empty()) {
@@ -149,7 +203,7 @@ int main(int argc, char** argv) {
   }
   {
     std::lock_guard lock(pose_mutex);
-    true_pose = m.true_camera_pose();
+    true_pose = camera_now();
   }
   std::signal(SIGINT, [](int) { g_stop = true; });
   std::signal(SIGTERM, [](int) { g_stop = true; });
@@ -159,7 +213,7 @@ int main(int argc, char** argv) {
   // The arm's control cycle at 500 Hz.
   std::atomic<uint64_t> late_cycles{0}, commands{0}, holds{0};   // the control thread's, for the status lines
   std::thread control([&] {
-    const Duration period = std::chrono::milliseconds(2);
+    const Duration period = real_rig ? from_seconds(1.0 / real.control_hz) : std::chrono::milliseconds(2);
     TimePoint next = clock.now();
     if (trace) std::fputs("time_ns,link_up,holding_for_peer,commands,x,y,z\n", trace);
     while (!g_stop) {
@@ -172,7 +226,7 @@ int main(int argc, char** argv) {
       remote.control_tick(seconds(period));
       commands = remote.counters().commands;
       holds = remote.counters().peer_holds;
-      const geo::Pose p = m.true_camera_pose();
+      const geo::Pose p = camera_now();
       {
         std::lock_guard lock(pose_mutex);
         true_pose = p;
@@ -190,19 +244,21 @@ int main(int argc, char** argv) {
   std::condition_variable save_cv;
   std::atomic<uint64_t> saves{0}, save_failures{0};
   auto save_map = [&](uint64_t& saved_version) {
-    const uint64_t v = model->reconstruction().snapshot()->version;
-    if (v == saved_version) return;
+    // What this snapshot holds the file holds too (a save takes the map as it is then, and
+    // keyframes are never taken out), so the line below never claims more than is on disk.
+    const auto before = model->reconstruction().snapshot();
+    if (before->version == saved_version) return true;
     if (auto r = model->save(map_path); !r) {
       ++save_failures;
       fmt::print(stderr, "pd-remote: saving the map: {} (the last save stays as it was)\n", r.error());
-      return;
+      return false;
     }
-    saved_version = v;
+    saved_version = before->version;
     ++saves;
     // Said only once it is on disk: what this line counts survives a crash from now on.
-    const auto snap = model->reconstruction().snapshot();
-    fmt::print(stderr, "pd-remote: map saved to {}: {} keyframes, {} points\n", map_path, snap->keyframes.size(),
-               snap->points.size());
+    fmt::print(stderr, "pd-remote: map saved to {}: {} keyframes, {} points\n", map_path, before->keyframes.size(),
+               before->points.size());
+    return true;
   };
   uint64_t saved_version = model ? model->reconstruction().snapshot()->version : 0;
   std::thread saver;
@@ -254,26 +310,30 @@ int main(int argc, char** argv) {
     save_cv.notify_all();
     saver.join();
   }
+  bool last_save_ok = true;
   if (model && !map_path.empty()) {
     model->reconstruction().wait_idle();   // the last keyframes mapped, then saved
-    save_map(saved_version);
+    last_save_ok = save_map(saved_version);
   }
   if (trace) std::fclose(trace);
   const auto s = (*link)->status();
   const auto& c = remote.counters();
   fmt::print(stderr,
              "pd-remote: done: {} commands ({} stale, {} rejected), {} frames sent, {} holds for a lost console, {} late "
-             "control cycles; link: {} sent, {} received, {} malformed, {} duplicates, {} refused keys{}{}\n",
+             "control cycles, {} poses out of the arm's reach, {} arm errors{}{}; link: {} sent, {} received, {} malformed, "
+             "{} duplicates, {} refused keys{}{}\n",
              c.commands, c.stale_commands, c.rejected_commands, c.frames_sent, c.peer_holds, late_cycles.load(),
-             s.counters.sent, s.counters.received, s.counters.malformed, s.counters.duplicates, s.counters.auth_denied,
+             c.ik_failures, c.arm_errors, remote.last_error().empty() ? "" : " (last error: ",
+             remote.last_error().empty() ? "" : remote.last_error() + ")", s.counters.sent, s.counters.received,
+             s.counters.malformed, s.counters.duplicates, s.counters.auth_denied,
              s.last_refusal.empty() ? "" : " (last: ", s.last_refusal.empty() ? "" : s.last_refusal + ")");
-  if (model && !map_path.empty() && saved_version != model->reconstruction().snapshot()->version) {
+  if (!last_save_ok) {
     fmt::print(stderr, "pd-remote: the map's last changes are not on disk ({} failed saves; see above)\n",
                save_failures.load());
     return 1;
   }
-  if (m.wam->state().lifecycle == drivers::ArmLifecycle::Fault) {
-    fmt::print(stderr, "pd-remote: the arm faulted: {}\n", m.wam->state().fault);
+  if (wam->state().lifecycle == drivers::ArmLifecycle::Fault) {
+    fmt::print(stderr, "pd-remote: the arm faulted: {}\n", wam->state().fault);
     return 1;
   }
   return 0;

@@ -90,6 +90,15 @@ void RemoteSite::control_tick(double dt) {
   }
   // A silent operator link means nobody is watching: stop where we are.
   if (now - last_command_time_ > config_.command_timeout) target_ = limiter_.pose();
+  // No motor power (the pendant not activated, or the safety system tripped): the arm is
+  // where gravity and the brakes keep it, and the set-point must stay on it, or the driver
+  // would refuse to engage when power comes (and rightly: the arm would jump).
+  if (!powered_ && !q_measured_.empty()) {
+    const geo::Pose here = kin_.camera_pose(q_measured_);
+    limiter_.reset(here);
+    target_ = here;
+    q_cmd_prev_ = q_measured_;
+  }
   const geo::Pose& pose = limiter_.step(target_, dt);
   auto q = kin_.solve(pose, q_cmd_prev_);
   if (!q) {
@@ -117,7 +126,9 @@ void RemoteSite::control_tick(double dt) {
     set_error(s.error());
     return;
   }
+  powered_ = s->powered;
   if (s->stale) return;   // no new measurement: nothing to record or report
+  q_measured_ = s->q;
   {
     std::lock_guard lock(history_mutex_);
     history_.emplace_back(s->time, s->q);
@@ -136,6 +147,7 @@ void RemoteSite::control_tick(double dt) {
                                                                     : "idle");
     a->set_fault(s->fault);
     a->set_last_command_sequence(last_sequence_);
+    a->set_powered(s->powered);
     *a->mutable_camera_pose() = link::to_msg(kin_.camera_pose(s->q));
     link_.send(std::move(e));
   }

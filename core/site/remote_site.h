@@ -88,6 +88,8 @@ class RemoteSite {
   mutable std::mutex history_mutex_;   // the control thread writes, the camera thread reads
   std::deque<std::pair<TimePoint, std::vector<double>>> history_;
   bool holding_for_peer_ = false;
+  bool powered_ = true;              // the last cycle's; the control thread's
+  std::vector<double> q_measured_;   // the last cycle's joints
   uint64_t operator_session_ = 0;
   TimePoint next_arm_state_{};
   RemoteCounters counters_;

@@ -2,10 +2,12 @@
 
 namespace pd::mocks {
 
-PuckServerCounters serve_pucks(drivers::CanBus& bus, SimArm& arm, Clock& clock, const std::atomic<bool>& stop) {
+PuckServerCounters serve_pucks(drivers::CanBus& bus, SimArm& arm, Clock& clock, const std::atomic<bool>& stop,
+                               const std::function<void(SimArm&)>& each_turn) {
   PuckServerCounters c;
   while (!stop) {
     arm.advance_to(clock.now());   // keep the physics current, not a second behind
+    if (each_turn) each_turn(arm);
     auto rx = bus.receive(std::chrono::milliseconds(2));
     if (!rx) {
       ++c.receive_errors;   // a bus that went down: the interface's own counters say why

@@ -5,6 +5,7 @@
 // another process (pd-remote, a test) talks to it through the kernel as to the real arm.
 #include <atomic>
 #include <cstdint>
+#include <functional>
 
 #include "drivers/can/can_bus.h"
 #include "mocks/wam/sim_arm.h"
@@ -19,6 +20,9 @@ struct PuckServerCounters {
 };
 
 // Serves until `stop` is set. The arm must have been made with the same clock and no timed bus.
-PuckServerCounters serve_pucks(drivers::CanBus& bus, SimArm& arm, Clock& clock, const std::atomic<bool>& stop);
+// `each_turn`, when given, runs on the serving thread every turn (what the person at the rig
+// does to the arm: the pendant's buttons).
+PuckServerCounters serve_pucks(drivers::CanBus& bus, SimArm& arm, Clock& clock, const std::atomic<bool>& stop,
+                               const std::function<void(SimArm&)>& each_turn = {});
 
 }  // namespace pd::mocks

@@ -9,6 +9,7 @@
 #include "core/site/remote_site.h"
 #include "drivers/wam/wam_driver.h"
 #include "mocks/wam/sim_arm.h"
+#include "console/remote/wam_rig.h"
 #include "tests/support/switched_transport.h"
 
 namespace pd::site {
@@ -226,6 +227,54 @@ TEST_F(RemoteSiteTest, TheModelGoesAsASnapshotThenDeltasAndAsASnapshotAgainAfter
   EXPECT_TRUE(u[0].snapshot());
   EXPECT_EQ(u[0].point_ids_size(), 4);
   EXPECT_EQ(remote->counters().model_snapshots, 3u);
+}
+
+// The remote site on the 4-DOF WAM with its elbow camera and safety puck (the real rig's
+// arm, here on the simulated bus): commands move the camera only once the motors have power,
+// and when power comes the arm starts from where it is, without a jump.
+TEST(RemoteSiteOnTheWam, TheCameraFollowsOnlyOnceThePendantPowersTheMotorsAndThenWithoutAJump) {
+  SimClock clock;
+  mocks::SimArm arm(mocks::SimArmSpec::wam4(), &clock);
+  drivers::WamDriver wam(arm.bus(), clock, drivers::WamConfig::wam4());
+  const auto kin = remote::wam_camera_kinematics(drivers::WamModel::wam4(), drivers::WamConfig::wam4(),
+                                                 drivers::default_elbow_camera_mount());
+  NoCamera camera;
+  link::SimLink net{clock, {0.0, 0.5, 0.0, 0.0}, 1};
+  RemoteSite remote(clock, wam, camera, kin, net.remote_end(), RemoteConfig{});
+  ASSERT_TRUE(remote.start());
+  auto at = [&] { return kin.camera_pose(arm.q()); };
+  // Where to: the shoulder 0.2 rad round from the folded arm, off its stops.
+  std::vector<double> q(arm.q().begin(), arm.q().end());
+  q = {q[0] + 0.2, -1.8, q[2], 2.9};
+  const geo::Pose target = kin.camera_pose(q);
+  uint64_t seq = 0;
+  double fastest = 0;
+  auto run = [&](double s) {
+    for (const TimePoint end = clock.now() + from_seconds(s); clock.now() < end;) {
+      const geo::Pose before = at();
+      for (int k = 0; k < 2; ++k) {
+        clock.advance_to(clock.now() + std::chrono::milliseconds(1));
+        arm.advance_to(clock.now());
+      }
+      if (++seq % 5 == 0) {
+        link::msg::Envelope e;
+        e.mutable_command()->set_sequence(seq);
+        *e.mutable_command()->mutable_desired_camera() = link::to_msg(target);
+        net.operator_end().send(e);
+      }
+      remote.control_tick(0.002);
+      fastest = std::max(fastest, (at().translation() - before.translation()).norm() / 0.002);
+    }
+  };
+  const geo::Pose folded = at();
+  run(2.0);
+  EXPECT_LT((at().translation() - folded.translation()).norm(), 0.005) << "no power: the arm stays";
+  arm.safety()->shift_activate();
+  run(4.0);
+  EXPECT_LT((at().translation() - target.translation()).norm(), 0.01) << "powered: the camera goes where it is sent";
+  EXPECT_LT(fastest, 0.35) << "within the camera's speed limit, no jump at power-on";
+  EXPECT_EQ(wam.state().lifecycle, drivers::ArmLifecycle::Active) << wam.state().fault;
+  EXPECT_EQ(remote.counters().ik_failures, 0u);
 }
 
 }  // namespace

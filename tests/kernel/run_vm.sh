@@ -13,7 +13,7 @@ shift 2
 work="$build/kernel"
 mkdir -p "$work"
 need() { command -v "$1" >/dev/null || { echo "run_vm: $1 not found (scripts/setup.sh deps installs it)"; exit 1; }; }
-for t in qemu-system-x86_64 busybox cpio depmod modprobe apt-cache apt-get dpkg gzip; do need "$t"; done
+for t in qemu-system-x86_64 busybox cpio depmod modprobe apt-cache apt-get dpkg gzip strip; do need "$t"; done
 
 # The kernel and the base archive are shared by concurrent runs: built once, under a lock.
 exec 9>"$work/.lock"
@@ -65,7 +65,11 @@ mkdir -p "$root/tests" "$root/tools"
 for arg in "$@"; do
   bin=${arg#tool:}
   [[ -x $bin ]] || { echo "run_vm: $bin: not an executable"; exit 1; }
-  if [[ $arg == tool:* ]]; then cp "$bin" "$root/tools/"; else cp "$bin" "$root/tests/"; fi
+  if [[ $arg == tool:* ]]; then dest=$root/tools; else dest=$root/tests; fi
+  cp "$bin" "$dest/"
+  # The initramfs unpacks into the guest's memory: debug information (most of a binary
+  # here) stays outside.
+  strip --strip-debug "$dest/$(basename "$bin")"
   for lib in $(ldd "$bin" | awk '/=>/ {print $3} /^\t\// {print $1}'); do
     mkdir -p "$root$(dirname "$lib")"
     cp -L "$lib" "$root$lib"
@@ -95,7 +99,7 @@ cat "$base" "$run/tests.cpio.gz" > "$run/initrd.img"
 log="$run/console.log"
 echo "run_vm: booting $ver (TCG), console in $log"
 set +e
-timeout "$bound" qemu-system-x86_64 -accel tcg -m 1024 -smp 2 -nographic -no-reboot \
+timeout "$bound" qemu-system-x86_64 -accel tcg -m 1536 -smp 2 -nographic -no-reboot \
   -kernel "$kdir/boot/vmlinuz-$ver" -initrd "$run/initrd.img" \
   -append "console=ttyS0 panic=-1 quiet loglevel=3" > "$log" 2>&1
 q=$?

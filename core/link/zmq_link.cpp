@@ -151,11 +151,15 @@ ZmqLink::~ZmqLink() {
 }
 
 void ZmqLink::send(msg::Envelope e) {
+  // The body is serialized before the lock is taken: a model snapshot takes milliseconds, and
+  // the site's other threads (the arm's control cycle reading commands) must not wait for
+  // it. The header follows it; parsing merges the two into one envelope.
+  const std::string body = encode(e);
   std::lock_guard lock(m_);
-  enqueue_locked(std::move(e));
+  enqueue_locked(std::move(e), {}, &body);
 }
 
-void ZmqLink::enqueue_locked(msg::Envelope e, std::string to) {
+void ZmqLink::enqueue_locked(msg::Envelope e, std::string to, const std::string* body) {
   const bool handshake = e.has_hello() || e.has_hello_reply();
   const bool video = e.has_frame();
   // Commands, arm states and clock exchanges mean something only now: stale once the peer is
@@ -178,7 +182,16 @@ void ZmqLink::enqueue_locked(msg::Envelope e, std::string to) {
     return;
   }
   Outgoing o;
-  o.bytes = encode(e);
+  if (body) {
+    msg::Envelope header;
+    header.set_schema_version(e.schema_version());
+    header.set_session(e.session());
+    header.set_sequence(e.sequence());
+    header.set_send_time_ns(e.send_time_ns());
+    o.bytes = *body + encode(header);
+  } else {
+    o.bytes = encode(e);
+  }
   o.video = video;
   o.control = control;
   o.handshake = handshake;

@@ -139,7 +139,8 @@ class ZmqLink final : public Transport {
   };
   ZmqLink(LinkRole role, NetworkConfig config, const Clock& clock);
   // With m_ held.
-  void enqueue_locked(msg::Envelope e, std::string to = {});
+  // `body`: the envelope already serialized without its header (see send()).
+  void enqueue_locked(msg::Envelope e, std::string to = {}, const std::string* body = nullptr);
   void send_hello_locked();
   void run();
   void turn();

@@ -28,6 +28,25 @@ TEST(Codec, RoundTripsAndRefusesOtherSchemasAndGarbage) {
   EXPECT_FALSE(decode(std::string("\xff\xff\xff\xff\x0f garbage", 13)));
 }
 
+// The network link serializes a body before taking its lock and appends the header after:
+// the two parse as one envelope, the header's fields winning over any the body had.
+TEST(Codec, ABodyAndAHeaderSerializedApartParseAsOneEnvelope) {
+  msg::Envelope body = command(7, 0.25);
+  body.set_sequence(999);   // a stale header field in the body: the appended header wins
+  msg::Envelope header;
+  header.set_schema_version(kSchemaVersion);
+  header.set_session(42);
+  header.set_sequence(5);
+  header.set_send_time_ns(123);
+  auto d = decode(encode(body) + encode(header));
+  ASSERT_TRUE(d) << d.error();
+  EXPECT_EQ(d->command().sequence(), 7u);
+  EXPECT_EQ(d->sequence(), 5u);
+  EXPECT_EQ(d->session(), 42u);
+  EXPECT_EQ(d->send_time_ns(), 123);
+  EXPECT_EQ(d->command().desired_camera().SerializeAsString(), body.command().desired_camera().SerializeAsString());
+}
+
 TEST(Codec, FieldsFromANewerReleaseAreSkipped) {
   msg::Envelope e = command(9, 0.5);
   e.set_schema_version(kSchemaVersion);

@@ -43,6 +43,8 @@ int main(int argc, char** argv) {
       cli::number_flag("activate-after", "press Shift-Activate on the simulated pendant this many seconds after start "
                        "(default: never; SIGUSR1 presses it too)", activate_after, 0, 1e7),
   };
+  // Before anything else: SIGUSR1's default action would end the process.
+  std::signal(SIGUSR1, [](int) { g_activate = true; });
   if (auto r = cli::parse(argc, argv, flags); !r) {
     fmt::print(stderr, "pd-mockd: {}\n", r.error());
     return 2;
@@ -69,7 +71,6 @@ int main(int argc, char** argv) {
       g_stop = true;
     });
   fmt::print(stderr, "pd-mockd: the simulated {} on {} (pucks in RESET, as at power-up)\n", arm, iface);
-  std::signal(SIGUSR1, [](int) { g_activate = true; });
   const TimePoint started = clock.now();
   bool activated_by_time = false;
   const auto c = mocks::serve_pucks(**bus, sim, clock, g_stop, [&](mocks::SimArm& arm) {
@@ -77,8 +78,10 @@ int main(int argc, char** argv) {
     if (!due && !g_activate.exchange(false)) return;
     activated_by_time |= due;
     if (auto* safety = arm.safety()) {
+      const auto before = safety->mode();
       safety->shift_activate();
-      fmt::print(stderr, "pd-mockd: Shift-Activate pressed on the pendant\n");
+      fmt::print(stderr, "pd-mockd: Shift-Activate pressed on the pendant: safety mode {} -> {}\n",
+                 static_cast<int>(before), static_cast<int>(safety->mode()));
     }
   });
   if (timer.joinable()) timer.join();

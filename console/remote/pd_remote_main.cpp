@@ -62,8 +62,8 @@ int main(int argc, char** argv) {
          real.arm = v;
          return {};
        }},
-      cli::number_flag("control-hz", "the real arm's control rate (default 500; lower on a machine that cannot keep it)",
-                       real.control_hz, 10, 1000),
+      cli::number_flag("control-hz", "the real arm's control rate (default 500; lower, down to 60, on a machine that "
+                       "cannot keep it)", real.control_hz, remote::kMinControlHz, 1000),
       cli::text_flag("camera", "the real elbow camera: a V4L2 device, /dev/videoN or /dev/v4l/by-id/... (with --can)",
                      real.camera_device),
       cli::text_flag("trace", "every control cycle to FILE: time, link, hold, the camera's true position (CSV)", trace_path),

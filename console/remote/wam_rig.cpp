@@ -32,8 +32,10 @@ std::expected<std::unique_ptr<WamRig>, std::string> open_wam_rig(const WamRigOpt
   } else {
     return std::unexpected(fmt::format("arm '{}': expected wam4 or wam7", o.arm));
   }
-  if (!(o.control_hz >= 10 && o.control_hz <= 1000))
-    return std::unexpected(fmt::format("control rate {} Hz: expected 10 to 1000", o.control_hz));
+  // The safety puck cuts power after 50 ms without position replies: three cycles must fit.
+  if (!(o.control_hz >= kMinControlHz && o.control_hz <= 1000))
+    return std::unexpected(fmt::format("control rate {} Hz: expected {} to 1000 (the safety system's heartbeat)", o.control_hz,
+                                       kMinControlHz));
   if (o.control_hz != 500) {
     using us = std::chrono::microseconds;
     const us period(static_cast<int64_t>(1e6 / o.control_hz));

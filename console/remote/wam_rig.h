@@ -22,6 +22,10 @@ namespace pd::remote {
 geo::ChainKinematics wam_camera_kinematics(const drivers::WamModel& model, const drivers::WamConfig& config,
                                            const Eigen::Isometry3d& T_forearm_camera);
 
+// The slowest control rate the WAM's safety system lets run: it cuts motor power after 50 ms
+// without position replies, and three cycles must fit in that.
+constexpr double kMinControlHz = 60;
+
 struct WamRigOptions {
   std::string can_interface;   // e.g. can0
   std::string arm = "wam4";    // wam4 or wam7

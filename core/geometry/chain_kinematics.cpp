@@ -38,8 +38,15 @@ std::optional<std::vector<double>> ChainKinematics::solve(const Pose& target, st
   const int n = static_cast<int>(joints_.size());
   std::vector<double> q(seed.begin(), seed.end());
   q.resize(static_cast<size_t>(dof_), 0.0);
-  for (int i = 0; i < n; ++i) q[i] = std::clamp(q[i], joints_[i].q_min, joints_[i].q_max);
-  if (!target.matrix().allFinite()) return std::nullopt;
+  // A joint the seed has outside its limits (an arm resting on its stops) may stay there: the
+  // range widens to include it, as the driver's set-point limiter lets it.
+  std::vector<double> lo(n), hi(n);
+  for (int i = 0; i < n; ++i) {
+    lo[i] = std::min(joints_[i].q_min, q[i]);
+    hi[i] = std::max(joints_[i].q_max, q[i]);
+  }
+  if (!target.matrix().allFinite() || !std::all_of(q.begin(), q.end(), [](double v) { return std::isfinite(v); }))
+    return std::nullopt;
   const double w = solve_.rotation_weight_m;
   Eigen::Matrix<double, 6, 1> e;
   auto error = [&](const Pose& T) {
@@ -61,10 +68,12 @@ std::optional<std::vector<double>> ChainKinematics::solve(const Pose& target, st
     }
     const double l2 = solve_.damping * solve_.damping;
     const Eigen::VectorXd dq = J.transpose() * (J * J.transpose() + l2 * Eigen::Matrix<double, 6, 6>::Identity()).ldlt().solve(e);
+    // Small steps: the answer stays on the seed's branch.
+    const double scale = std::min(1.0, solve_.max_step_rad / std::max(dq.cwiseAbs().maxCoeff(), 1e-12));
     double moved = 0;
     for (int i = 0; i < n; ++i) {
       const double before = q[i];
-      q[i] = std::clamp(q[i] + dq[i], joints_[i].q_min, joints_[i].q_max);
+      q[i] = std::clamp(q[i] + scale * dq[i], lo[i], hi[i]);
       moved += std::abs(q[i] - before);
     }
     if (moved < 1e-10) break;   // at the nearest the arm (and its limits) allows

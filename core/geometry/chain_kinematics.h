@@ -19,6 +19,7 @@ struct ChainSolveConfig {
   int iterations = 100;
   double damping = 0.05;            // of the least squares step (m)
   double rotation_weight_m = 0.2;   // a radian of camera turn counts as this much position
+  double max_step_rad = 0.1;        // per iteration, in any joint
   // Residuals above these are no solution (empty); below, the nearest pose is returned.
   double max_position_error_m = 0.03, max_rotation_error_rad = 0.15;
 };

@@ -12,7 +12,9 @@ namespace pd::link {
 
 // 2: ArmState carries the camera pose the console anchors teleop on (a console of 2 would wait
 // forever for it from a remote of 1, so the two must refuse each other).
-constexpr uint32_t kSchemaVersion = 2;
+// 3: ArmState says whether the motors are powered, and a console commands only a powered arm
+// (a console of 3 would wait forever on a remote of 2, which never says so).
+constexpr uint32_t kSchemaVersion = 3;
 
 std::string encode(const msg::Envelope& e);
 // Refuses bytes that do not parse and envelopes of another schema version, saying which.

@@ -166,10 +166,14 @@ void ZmqLink::enqueue_locked(msg::Envelope e, std::string to, const std::string*
   // lost. So do model updates: every connection starts again from a snapshot.
   const bool control = e.has_command() || e.has_arm_state() || e.has_time_request() || e.has_time_reply() ||
                        e.has_model_update() || e.has_model_resync();
-  e.set_schema_version(config_.schema_version);
-  e.set_session(session_);
-  e.set_sequence(++sequence_);
-  e.set_send_time_ns(to_ns(clock_.now()));
+  // The header, stamped in one place: appended to a body serialized before (see send()), or
+  // merged into the envelope serialized here.
+  msg::Envelope header;
+  header.set_schema_version(config_.schema_version);
+  header.set_session(session_);
+  header.set_sequence(++sequence_);
+  header.set_send_time_ns(to_ns(clock_.now()));
+  e.MergeFrom(header);
   // Nobody to give it to now, and by the time somebody is there it means nothing: a command
   // played back after an outage would move the arm on what the operator did without video.
   if (control && status_.state != LinkState::Up) {
@@ -182,16 +186,7 @@ void ZmqLink::enqueue_locked(msg::Envelope e, std::string to, const std::string*
     return;
   }
   Outgoing o;
-  if (body) {
-    msg::Envelope header;
-    header.set_schema_version(e.schema_version());
-    header.set_session(e.session());
-    header.set_sequence(e.sequence());
-    header.set_send_time_ns(e.send_time_ns());
-    o.bytes = *body + encode(header);
-  } else {
-    o.bytes = encode(e);
-  }
+  o.bytes = body ? *body + encode(header) : encode(e);
   o.video = video;
   o.control = control;
   o.handshake = handshake;

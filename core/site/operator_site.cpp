@@ -103,7 +103,13 @@ void OperatorSite::receive() {
       pending_model_.push_back(std::move(*e.mutable_model_update()));
       continue;
     }
-    if (e.has_arm_state() && !anchored_ && e.arm_state().has_camera_pose() &&
+    // Without motor power the arm cannot follow: hold, and start again from where it is
+    // once power comes (the remote follows only commands near the arm then).
+    if (e.has_arm_state() && !e.arm_state().powered() && anchored_) {
+      anchored_ = false;
+      ++counters_.power_waits;
+    }
+    if (e.has_arm_state() && !anchored_ && e.arm_state().powered() && e.arm_state().has_camera_pose() &&
         link::is_rigid_pose(e.arm_state().camera_pose()) && link_.peer_present()) {
       teleop_.reset(link::from_msg(e.arm_state().camera_pose()));
       anchored_ = true;

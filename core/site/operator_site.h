@@ -26,6 +26,7 @@ struct OperatorCounters {
   uint64_t stale_frames = 0;      // older than one already held
   uint64_t commands_held = 0;     // not sent: no remote, or it has not said where the arm is
   uint64_t link_losses = 0;
+  uint64_t power_waits = 0;       // the arm lost (or had not yet) motor power: teleop re-anchors when it comes
   uint64_t model_updates = 0;
   uint64_t model_refused = 0;     // a gap or a malformed update
   uint64_t model_resyncs = 0;     // snapshots asked for

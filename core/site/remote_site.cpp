@@ -44,6 +44,7 @@ void RemoteSite::take_commands() {
     if (e.has_hello() && e.session() != operator_session_) {
       operator_session_ = e.session();
       last_sequence_ = 0;
+      await_operator_ = true;   // a new console starts from where the arm is
       model_resync_ = true;   // a new console holds no model
     }
     if (e.has_model_resync()) {
@@ -69,7 +70,20 @@ void RemoteSite::take_commands() {
     last_sequence_ = c.sequence();
     ++counters_.commands;
     last_command_time_ = clock_.now();
-    if (!c.clutch() && link_.peer_present()) target_ = link::from_msg(m);
+    if (c.clutch() || !link_.peer_present()) continue;
+    const geo::Pose desired = link::from_msg(m);
+    // After power came on, the operator's pose may be anywhere: the arm follows once a
+    // command is near where it is (the console re-anchors on the arm's reported pose).
+    if (await_operator_) {
+      const geo::Pose& here = limiter_.pose();
+      if ((desired.translation() - here.translation()).norm() > kResumeDistance ||
+          geo::rotation_angle(desired.linear(), here.linear()) > kResumeAngle) {
+        ++counters_.commands_awaiting_operator;
+        continue;
+      }
+      await_operator_ = false;
+    }
+    target_ = desired;
   }
 }
 
@@ -90,20 +104,37 @@ void RemoteSite::control_tick(double dt) {
   }
   // A silent operator link means nobody is watching: stop where we are.
   if (now - last_command_time_ > config_.command_timeout) target_ = limiter_.pose();
-  // No motor power (the pendant not activated, or the safety system tripped): the arm is
-  // where gravity and the brakes keep it, and the set-point must stay on it, or the driver
-  // would refuse to engage when power comes (and rightly: the arm would jump).
-  if (!powered_ && !q_measured_.empty()) {
+  // No motor power (the pendant not yet activated): the arm is where the brakes keep it, and
+  // the set-point must be exactly where it is, at rest, or the driver would engage on another
+  // one the moment power comes and the arm would move. No inverse kinematics: its answer may
+  // differ from the arm (a joint resting on its stop is outside the soft limits).
+  const bool unpowered = !powered_ && !q_measured_.empty();
+  std::optional<std::vector<double>> q;
+  if (unpowered) {
     const geo::Pose here = kin_.camera_pose(q_measured_);
     limiter_.reset(here);
     target_ = here;
+    q = q_measured_;
     q_cmd_prev_ = q_measured_;
-  }
-  const geo::Pose& pose = limiter_.step(target_, dt);
-  auto q = kin_.solve(pose, q_cmd_prev_);
-  if (!q) {
-    ++counters_.ik_failures;
-    q = q_cmd_prev_;
+    qd_cmd_prev_.assign(q_measured_.size(), 0.0);
+    await_operator_ = true;   // when power comes, only a command near the arm moves it
+  } else {
+    const geo::Pose& pose = limiter_.step(target_, dt);
+    q = kin_.solve(pose, q_cmd_prev_);
+    // A solution far from the last command is another branch of the inverse kinematics (or
+    // the limiter walked on while the pose was out of reach): never a step the arm may take.
+    if (q) {
+      double step = 0;
+      for (size_t i = 0; i < q->size() && i < q_cmd_prev_.size(); ++i) step = std::max(step, std::abs((*q)[i] - q_cmd_prev_[i]));
+      if (step > kMaxJointStep) q.reset();
+    }
+    if (!q) {
+      ++counters_.ik_failures;
+      q = q_cmd_prev_;
+      // Stay where the arm is commanded: the limiter must not wander off beyond reach.
+      limiter_.reset(kin_.camera_pose(q_cmd_prev_));
+      target_ = limiter_.pose();
+    }
   }
   drivers::ArmCommand cmd;
   cmd.time = now;

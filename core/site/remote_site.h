@@ -43,6 +43,7 @@ struct RemoteCounters {
   uint64_t arm_errors = 0;
   uint64_t link_errors = 0;
   uint64_t peer_holds = 0;       // the operator went away: the arm was stopped where it was
+  uint64_t commands_awaiting_operator = 0;   // far from the arm after power came or a new console: not followed
   uint64_t encode_errors = 0;
   uint64_t model_updates = 0, model_snapshots = 0;
   uint64_t model_resyncs = 0;    // a console asked for a snapshot
@@ -50,6 +51,11 @@ struct RemoteCounters {
 
 class RemoteSite {
  public:
+  // A solution of the inverse kinematics this far (rad, or m) from the last command in any
+  // joint is refused: another branch, never a step to take in one cycle.
+  static constexpr double kMaxJointStep = 0.1;
+  // After power-on or a new console, commands are followed once one is this near the arm.
+  static constexpr double kResumeDistance = 0.03, kResumeAngle = 0.087;
   RemoteSite(Clock& clock, drivers::Arm& arm, drivers::Camera& camera, const geo::ArmKinematics& kinematics,
              link::Transport& link, RemoteConfig config);
   std::expected<void, std::string> start();
@@ -89,6 +95,7 @@ class RemoteSite {
   std::deque<std::pair<TimePoint, std::vector<double>>> history_;
   bool holding_for_peer_ = false;
   bool powered_ = true;              // the last cycle's; the control thread's
+  bool await_operator_ = false;      // power came (or a new console): wait for a command near the arm
   std::vector<double> q_measured_;   // the last cycle's joints
   uint64_t operator_session_ = 0;
   TimePoint next_arm_state_{};

@@ -154,9 +154,10 @@ TEST(MasterOverHid, CommandsStartFromTheArmsReportedPoseAndStopWhileTheRemoteIsA
     for (const auto& e : net.remote_end().receive()) n += e.has_command();
     return n;
   };
-  auto report_arm = [&](const geo::Pose& p) {
+  auto report_arm = [&](const geo::Pose& p, bool powered = true) {
     link::msg::Envelope e;
     *e.mutable_arm_state()->mutable_camera_pose() = link::to_msg(p);
+    e.mutable_arm_state()->set_powered(powered);
     net.remote_end().send(e);
   };
   // Until the remote says where the arm is, there is nothing to command relative to.
@@ -188,6 +189,21 @@ TEST(MasterOverHid, CommandsStartFromTheArmsReportedPoseAndStopWhileTheRemoteIsA
   tick(0.2);
   EXPECT_GT(commands_at_remote(), 10);
   EXPECT_LT(from(held), from(arm));
+
+  // The motors lose power (or have none yet): nothing is sent; when power comes, teleop
+  // starts again from where the arm is then.
+  report_arm(held, false);
+  tick(0.05);
+  (void)commands_at_remote();
+  tick(0.3);
+  EXPECT_EQ(commands_at_remote(), 0) << "an unpowered arm is not commanded";
+  EXPECT_EQ(op.counters().power_waits, 1u);
+  geo::Pose powered_at = held;
+  powered_at.translation() += geo::Vec3(0.0, 0.04, 0.0);
+  report_arm(powered_at);
+  tick(0.2);
+  EXPECT_GT(commands_at_remote(), 10);
+  EXPECT_LT(from(powered_at), from(held));
 }
 
 TEST(MasterOverHid, TheConsoleAsksForAModelSnapshotWhenItsOwnWasLostOrAnUpdateDoesNotFollow) {

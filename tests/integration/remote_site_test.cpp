@@ -249,6 +249,7 @@ TEST(RemoteSiteOnTheWam, TheCameraFollowsOnlyOnceThePendantPowersTheMotorsAndThe
   const geo::Pose target = kin.camera_pose(q);
   uint64_t seq = 0;
   double fastest = 0;
+  geo::Pose desired = target;
   auto run = [&](double s) {
     for (const TimePoint end = clock.now() + from_seconds(s); clock.now() < end;) {
       const geo::Pose before = at();
@@ -259,7 +260,7 @@ TEST(RemoteSiteOnTheWam, TheCameraFollowsOnlyOnceThePendantPowersTheMotorsAndThe
       if (++seq % 5 == 0) {
         link::msg::Envelope e;
         e.mutable_command()->set_sequence(seq);
-        *e.mutable_command()->mutable_desired_camera() = link::to_msg(target);
+        *e.mutable_command()->mutable_desired_camera() = link::to_msg(desired);
         net.operator_end().send(e);
       }
       remote.control_tick(0.002);
@@ -270,6 +271,14 @@ TEST(RemoteSiteOnTheWam, TheCameraFollowsOnlyOnceThePendantPowersTheMotorsAndThe
   run(2.0);
   EXPECT_LT((at().translation() - folded.translation()).norm(), 0.005) << "no power: the arm stays";
   arm.safety()->shift_activate();
+  // Power on with the console's pose far from the arm: nothing moves until a command comes
+  // near the arm (a console re-anchors on the arm's reported pose when power comes).
+  run(1.0);
+  EXPECT_LT((at().translation() - folded.translation()).norm(), 0.005) << "powered, but the command is far: still";
+  EXPECT_GT(remote.counters().commands_awaiting_operator, 0u);
+  desired = at();
+  run(0.2);
+  desired = target;
   run(4.0);
   EXPECT_LT((at().translation() - target.translation()).norm(), 0.01) << "powered: the camera goes where it is sent";
   EXPECT_LT(fastest, 0.35) << "within the camera's speed limit, no jump at power-on";

@@ -188,15 +188,16 @@ TEST_F(TwoSites, TheStandardRunAgreesWithPdSim) {
   // The model crossed the link (a snapshot, then deltas, none refused), the console rose to
   // it, and it predicts as pd-sim's does. Here the remote's reconstruction runs in real time
   // on a machine the console's rendering shares, and its mapper skips keyframes while busy,
-  // which pd-sim's simulated clock never makes it do: fewer keyframes, a wider tolerance
-  // (21.8-23.0 dB here against pd-sim's 23.3).
+  // which pd-sim's simulated clock never makes it do: 10-12 keyframes where pd-sim has 13,
+  // and a model view 21.0-23.5 dB here against pd-sim's 23.3 (seven runs): a wider tolerance,
+  // and the model must still beat the plane warp.
   EXPECT_GT(c["model"]["updates"].get<int>(), 5);
   EXPECT_EQ(c["model"]["snapshots"].get<int>(), 1);
   EXPECT_EQ(c["model"]["refused"].get<int>(), 0);
   EXPECT_GT(c["model"]["keyframes"].get<int>(), 5);
   EXPECT_GT(c["mode_frames"].value("model", 0), 0) << "the console never showed the model";
   const double cm = c["modes"]["model"]["psnr_db_moving"], sm = s["modes"]["model"]["psnr_db_moving"];
-  EXPECT_NEAR(cm, sm, 2.0) << "model: PSNR (moving) of the two-process run against pd-sim's";
+  EXPECT_NEAR(cm, sm, 3.0) << "model: PSNR (moving) of the two-process run against pd-sim's";
   EXPECT_GT(cm, c["modes"]["plane"]["psnr_db_moving"].get<double>() + 1.0) << "the model pays over the network too";
   std::printf("two sites: moving views %d; PSNR moving delayed %.2f/%.2f, plane %.2f/%.2f, model %.2f/%.2f "
               "(console/pd-sim); model updates %d, keyframes %d\n",

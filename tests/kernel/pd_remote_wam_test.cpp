@@ -69,15 +69,13 @@ TEST(PdRemoteOnRealBackends, TheConsoleSeesTheArmAndItsFramesMovesTheElbowCamera
   // No reconstruction: vivid's test pattern has nothing to map, and the emulated CPU is slow.
   { std::ofstream("/tmp/rig.json") << R"({"recon": {"enabled": false}})"; }
 
-  // The person at the rig powers the motors at the pendant once the arm is awake.
-  const pid_t mockd = spawn({"/tools/pd-mockd", "--bus", "socketcan:vcan0", "--arm", "wam4", "--duration", "120",
-                             "--activate-after", "8"},
+  const pid_t mockd = spawn({"/tools/pd-mockd", "--bus", "socketcan:vcan0", "--arm", "wam4", "--duration", "300"},
                             "/tmp/mockd.log");
-  // The emulated CPU keeps 50 Hz, not the rig's 500.
+  // The emulated CPU keeps 60 Hz (the slowest the safety system allows), not the rig's 500.
   const pid_t remote = spawn({"/tools/pd-remote", "--key", "/tmp/remote.key", "--allow", "/tmp/console.pub", "--listen",
                               "tcp://127.0.0.1:5570", "--can", "vcan0", "--arm", "wam4", "--camera", camera,
-                              "--control-hz", "50", "--config", "/tmp/rig.json", "--trace", "/tmp/trace.csv",
-                              "--status-every", "0", "--duration", "100"},
+                              "--control-hz", "60", "--config", "/tmp/rig.json", "--trace", "/tmp/trace.csv",
+                              "--status-every", "0", "--duration", "250"},
                              "/tmp/remote.log");
   ASSERT_GT(mockd, 0);
   ASSERT_GT(remote, 0);
@@ -99,11 +97,18 @@ TEST(PdRemoteOnRealBackends, TheConsoleSeesTheArmAndItsFramesMovesTheElbowCamera
       if (e.has_frame() && link::frame_pixels(e.frame(), rgb)) ++frames;
     }
   };
-  // The pucks wake and the arm is configured (seconds on an emulated CPU) before it reports.
-  const auto until = std::chrono::steady_clock::now() + 90s;
+  // The pucks wake and the arm is configured (seconds on an emulated CPU) before it reports;
+  // then the person at the rig powers the motors at the pendant (pd-mockd's SIGUSR1), again
+  // if the first press came too early.
+  const auto until = std::chrono::steady_clock::now() + 120s;
+  auto pressed = std::chrono::steady_clock::now() - 10s;
   while (std::chrono::steady_clock::now() < until &&
          !(state && state->lifecycle() == "active" && state->powered() && frames > 0)) {
     take();
+    if (state && state->lifecycle() == "active" && !state->powered() && std::chrono::steady_clock::now() - pressed > 3s) {
+      ::kill(mockd, SIGUSR1);
+      pressed = std::chrono::steady_clock::now();
+    }
     std::this_thread::sleep_for(20ms);
   }
   ASSERT_TRUE(state) << "no arm state from pd-remote\n" << read_file("/tmp/remote.log");
@@ -128,16 +133,24 @@ TEST(PdRemoteOnRealBackends, TheConsoleSeesTheArmAndItsFramesMovesTheElbowCamera
   const double distance = (target.translation() - start.translation()).norm();
   ASSERT_GT(distance, 0.03);
   uint64_t seq = 0;
-  for (auto t = std::chrono::steady_clock::now(); std::chrono::steady_clock::now() < t + 8s;) {
-    link::msg::Envelope e;
-    e.mutable_command()->set_sequence(++seq);
-    *e.mutable_command()->mutable_desired_camera() = link::to_msg(target);
-    (*console)->send(std::move(e));
-    take();
-    std::this_thread::sleep_for(20ms);
-  }
+  auto command = [&](const geo::Pose& p, std::chrono::milliseconds how_long) {
+    for (auto t = std::chrono::steady_clock::now(); std::chrono::steady_clock::now() < t + how_long;) {
+      link::msg::Envelope e;
+      e.mutable_command()->set_sequence(++seq);
+      *e.mutable_command()->mutable_desired_camera() = link::to_msg(p);
+      (*console)->send(std::move(e));
+      take();
+      std::this_thread::sleep_for(20ms);
+    }
+  };
+  // As a console does: first where the arm is (the remote follows only from there after
+  // power-on), then where the operator wants it.
+  command(start, 500ms);
+  command(target, 8000ms);
   const geo::Pose reached = link::from_msg(state->camera_pose());
   const double error = (reached.translation() - target.translation()).norm();
+  // On the way back, the console goes mid-move: the arm must stop there.
+  command(start, 300ms);
 
   // The console goes: the remote holds the arm where it is.
   console->reset();
@@ -152,21 +165,33 @@ TEST(PdRemoteOnRealBackends, TheConsoleSeesTheArmAndItsFramesMovesTheElbowCamera
                          << read_file("/tmp/remote.log");
   ::kill(mockd, SIGTERM);
   ::waitpid(mockd, nullptr, 0);
-  // The trace's last rows: the link down, a hold counted, the camera still.
+  // The trace: moving when the link went down, then stopped within a short braking distance,
+  // and still from half a second on.
+  struct Row {
+    int64_t t;
+    int up;
+    unsigned long holds, commands;
+    double x, y, z;
+  };
+  std::vector<Row> rows;
   std::ifstream trace("/tmp/trace.csv");
-  std::string line, last, earlier;
-  std::vector<std::string> rows;
-  while (std::getline(trace, line)) rows.push_back(line);
-  ASSERT_GT(rows.size(), 100u);
-  int64_t t1, t2;
-  int up1, up2;
-  unsigned long holds1, holds2, c1, c2;
-  double x1, y1, z1, x2, y2, z2;
-  ASSERT_EQ(std::sscanf(rows[rows.size() - 50].c_str(), "%ld,%d,%lu,%lu,%lf,%lf,%lf", &t1, &up1, &holds1, &c1, &x1, &y1, &z1), 7);
-  ASSERT_EQ(std::sscanf(rows.back().c_str(), "%ld,%d,%lu,%lu,%lf,%lf,%lf", &t2, &up2, &holds2, &c2, &x2, &y2, &z2), 7);
-  EXPECT_EQ(up2, 0);
-  EXPECT_GE(holds2, 1u);
-  EXPECT_LT(std::hypot(x2 - x1, y2 - y1, z2 - z1), 0.001) << "the arm moved after its console went";
+  for (std::string line; std::getline(trace, line);) {
+    Row r{};
+    if (std::sscanf(line.c_str(), "%ld,%d,%lu,%lu,%lf,%lf,%lf", &r.t, &r.up, &r.holds, &r.commands, &r.x, &r.y, &r.z) == 7)
+      rows.push_back(r);
+  }
+  auto dist = [](const Row& a, const Row& b) { return std::hypot(a.x - b.x, a.y - b.y, a.z - b.z); };
+  size_t down = 0;
+  for (size_t i = 1; i < rows.size() && !down; ++i)
+    if (rows[i - 1].up && !rows[i].up && rows[i].commands > 0) down = i;
+  ASSERT_GT(down, 10u) << "the link never went down in the trace";
+  EXPECT_GT(dist(rows[down], rows[down - 6]), 0.0005) << "the arm was not moving when the console went: nothing tested";
+  size_t settled = down;
+  while (settled < rows.size() && rows[settled].t < rows[down].t + 500'000'000) ++settled;
+  ASSERT_LT(settled + 10, rows.size());
+  EXPECT_LT(dist(rows[settled], rows[down]), 0.02) << "braking took more than 2 cm";
+  EXPECT_LT(dist(rows.back(), rows[settled]), 0.001) << "the arm moved after it was held";
+  EXPECT_GE(rows.back().holds, 1u);
 }
 
 }  // namespace

@@ -58,14 +58,26 @@ TEST_P(WamKinematics, TheInverseReachesPosesTheArmCanTakeWithinItsLimits) {
     const geo::Pose got = k.camera_pose(*s);
     EXPECT_LT((got.translation() - target.translation()).norm(), 1e-3);
     EXPECT_LT(geo::rotation_angle(got.linear(), target.linear()), 0.002);
+    // Within the limits, or no further out than the seed was (an arm resting on a stop).
     for (int j = 0; j < 4; ++j) {
-      EXPECT_GE((*s)[j], a.config.joint_min[j]);
-      EXPECT_LE((*s)[j], a.config.joint_max[j]);
+      EXPECT_GE((*s)[j], std::min(a.config.joint_min[j], seed[j]));
+      EXPECT_LE((*s)[j], std::max(a.config.joint_max[j], seed[j]));
     }
     // Joints past the forearm do not move the camera: they stay where they were.
     for (size_t j = 4; j < s->size(); ++j) EXPECT_EQ((*s)[j], seed[j]);
   }
   EXPECT_GE(solved, 190) << "from a seed within 0.15 rad, nearly always";
+}
+
+TEST_P(WamKinematics, TheFoldedArmOnItsStopsIsItsOwnSolution) {
+  const Arm a = arm();
+  const auto k = wam_camera_kinematics(a.model, a.config, drivers::default_elbow_camera_mount());
+  std::vector<double> folded(static_cast<size_t>(k.dof()), 0.0);
+  folded[1] = -2.0;   // on the stops of joints 2 and 4, outside the soft limits
+  folded[3] = 3.1;
+  const auto s = k.solve(k.camera_pose(folded), folded);
+  ASSERT_TRUE(s);
+  for (size_t j = 0; j < folded.size(); ++j) EXPECT_NEAR((*s)[j], folded[j], 1e-9) << "joint " << j + 1;
 }
 
 TEST_P(WamKinematics, APoseOutOfReachIsNoSolutionAndABrokenOneNeither) {

@@ -130,7 +130,9 @@ add_test(NAME kernel_vm_socketcan_hidapi_and_v4l2
     tool:$<TARGET_FILE:pd-remote>
     $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test> $<TARGET_FILE:kernel_v4l2_test>
     $<TARGET_FILE:kernel_pd_remote_test>)
-set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 600 COST 5000)
+# Alone: the guest's emulated CPU keeps the WAM's real-time cycle only when nothing else
+# competes for the host's cores.
+set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 600 COST 5000 RUN_SERIAL TRUE)
 # The harness must fail when a guest test fails.
 add_executable(kernel_harness_canary_test kernel/harness_canary_test.cpp)
 target_link_libraries(kernel_harness_canary_test PRIVATE GTest::gtest_main)

@@ -40,7 +40,8 @@ std::expected<std::unique_ptr<WamRig>, std::string> open_wam_rig(const WamRigOpt
     using us = std::chrono::microseconds;
     const us period(static_cast<int64_t>(1e6 / o.control_hz));
     r->config.period = period;
-    r->config.reply_timeout = us(period.count() * 2 / 5);
+    // A machine too slow for 500 Hz is slow to answer too: most of the cycle for the replies.
+    r->config.reply_timeout = us(period.count() * 7 / 10);
     r->config.watchdog = std::max<std::chrono::milliseconds>(r->config.watchdog, std::chrono::duration_cast<std::chrono::milliseconds>(10 * period));
     r->config.probe_timeout = std::max<std::chrono::milliseconds>(r->config.probe_timeout, std::chrono::duration_cast<std::chrono::milliseconds>(5 * period));
     // The joint controller is discrete: its bandwidth must stay far below the cycle rate

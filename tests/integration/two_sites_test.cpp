@@ -189,7 +189,7 @@ TEST_F(TwoSites, TheStandardRunAgreesWithPdSim) {
   // it, and it predicts as pd-sim's does. Here the remote's reconstruction runs in real time
   // on a machine the console's rendering shares, and its mapper skips keyframes while busy,
   // which pd-sim's simulated clock never makes it do: 10-12 keyframes where pd-sim has 13,
-  // and a model view 21.0-23.5 dB here against pd-sim's 23.3 (seven runs): a wider tolerance,
+  // and a model view of 21.0-23.5 dB here against pd-sim's 23.3 in ten runs: a wider tolerance,
   // and the model must still beat the plane warp.
   EXPECT_GT(c["model"]["updates"].get<int>(), 5);
   EXPECT_EQ(c["model"]["snapshots"].get<int>(), 1);

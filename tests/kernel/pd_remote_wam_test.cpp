@@ -23,6 +23,7 @@
 #include "core/link/frame_codec.h"
 #include "core/link/zmq_link.h"
 #include "drivers/v4l2/v4l2_source.h"
+#include "tests/kernel/vivid_node.h"
 
 namespace pd {
 namespace {
@@ -47,14 +48,7 @@ std::string read_file(const std::string& p) {
   return {std::istreambuf_iterator<char>(f), {}};
 }
 
-std::string vivid_capture_node() {
-  for (int i = 0; i < 16; ++i) {
-    const std::string p = "/dev/video" + std::to_string(i);
-    auto info = drivers::query_v4l2(p);
-    if (info && info->driver == "vivid" && info->capture && info->streaming) return p;
-  }
-  return {};
-}
+using test::vivid_capture_node;
 
 TEST(PdRemoteOnRealBackends, TheConsoleSeesTheArmAndItsFramesMovesTheElbowCameraAndTheArmHoldsWhenItGoes) {
   ASSERT_EQ(::access("/tools/pd-remote", X_OK), 0) << "pd-remote not in the guest";

@@ -17,20 +17,14 @@
 #include "drivers/camera/camera_connection.h"
 #include "drivers/camera/camera_driver.h"
 #include "drivers/v4l2/v4l2_source.h"
+#include "tests/kernel/vivid_node.h"
 
 namespace pd::drivers {
 namespace {
 
 using namespace std::chrono_literals;
 
-std::string vivid_capture_node() {
-  for (int i = 0; i < 8; ++i) {
-    const std::string p = "/dev/video" + std::to_string(i);
-    auto info = query_v4l2(p);
-    if (info && info->driver == "vivid" && info->capture && info->streaming) return p;
-  }
-  return {};
-}
+using test::vivid_capture_node;
 
 TEST(V4l2OnVivid, QueriesTheDeviceAndItsFormats) {
   const std::string node = vivid_capture_node();

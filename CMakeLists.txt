@@ -18,19 +18,24 @@ endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(Protobuf REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(GLES REQUIRED IMPORTED_TARGET glesv2)
+# The console's window: GLFW for the window and its EGL context, Dear ImGui for the HUD.
+pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 
 # OpenCV 4.6 headers do arithmetic between different enums, which C++23 warns about.
 # Silence that one warning wherever OpenCV is used, not all warnings.
 add_library(pd_opencv INTERFACE)
 target_link_libraries(pd_opencv INTERFACE opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_options(pd_opencv INTERFACE -Wno-deprecated-enum-enum-conversion)
+add_library(pd_opencv_video INTERFACE)   # recordings (MP4) only: the rest never needs videoio
+target_link_libraries(pd_opencv_video INTERFACE pd_opencv opencv_videoio)
 
 # Before the layers: CGAL's package config declares BUILD_TESTING as an option defaulting
 # to OFF, which would switch the tests off on a fresh configure if it came first.

@@ -8,6 +8,29 @@ add_library(pd_master_config STATIC common/master_config.cpp)
 target_link_libraries(pd_master_config PUBLIC pd_drivers fmt::fmt PRIVATE nlohmann_json::nlohmann_json)
 target_include_directories(pd_master_config PUBLIC ${PROJECT_SOURCE_DIR})
 
+# The operator's display: the window (GLFW, EGL), the late latch, the HUD (Dear ImGui), the
+# alignment task. Debian's libimgui.a carries a desktop-GL backend; the window's context is
+# OpenGL ES 3 (as the renderer's), so the GLES build of the same backend source, which
+# libimgui-dev ships with its examples, is compiled here.
+set(IMGUI_BACKEND_SOURCES /usr/share/doc/libimgui-dev/examples/backends)
+if(NOT EXISTS ${IMGUI_BACKEND_SOURCES}/imgui_impl_opengl3.cpp)
+  message(FATAL_ERROR "${IMGUI_BACKEND_SOURCES}/imgui_impl_opengl3.cpp is missing: install libimgui-dev "
+                      "(scripts/setup.sh deps), with its documentation (a dpkg path-exclude for /usr/share/doc drops it)")
+endif()
+add_library(pd_display STATIC
+  display/timewarp.cpp
+  display/console_keys.cpp
+  display/alignment_task.cpp
+  display/hud.cpp
+  display/window_display.cpp
+  ${IMGUI_BACKEND_SOURCES}/imgui_impl_opengl3.cpp)
+target_compile_definitions(pd_display PRIVATE IMGUI_IMPL_OPENGL_ES3)
+set_source_files_properties(${IMGUI_BACKEND_SOURCES}/imgui_impl_opengl3.cpp PROPERTIES
+  INCLUDE_DIRECTORIES /usr/include/imgui/backends COMPILE_OPTIONS "-w")
+target_link_libraries(pd_display PUBLIC pd_render pd_geometry pd_drivers pd_opencv fmt::fmt nlohmann_json::nlohmann_json
+  PkgConfig::GLFW PkgConfig::IMGUI)
+target_include_directories(pd_display PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_library(pd_sim STATIC
   sim/standard_motion.cpp
   sim/scripted_operator.cpp
@@ -19,8 +42,9 @@ add_library(pd_sim STATIC
   sim/recon_evaluation.cpp
   sim/kinematic_noise.cpp
   sim/statistics.cpp
-  sim/rig_config.cpp)
-target_link_libraries(pd_sim PUBLIC pd_site pd_remote_model pd_mocks pd_render pd_recon pd_carve_follower pd_cli nlohmann_json::nlohmann_json)
+  sim/rig_config.cpp
+  sim/alignment_targets.cpp)
+target_link_libraries(pd_sim PUBLIC pd_site pd_remote_model pd_mocks pd_render pd_recon pd_carve_follower pd_cli pd_display nlohmann_json::nlohmann_json)
 target_include_directories(pd_sim PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_executable(pd-sim sim/pd_sim_main.cpp)
@@ -44,5 +68,5 @@ target_link_libraries(pd_wam_rig PUBLIC pd_geometry pd_linux_backends)
 target_include_directories(pd_wam_rig PUBLIC ${PROJECT_SOURCE_DIR})
 add_executable(pd-remote remote/pd_remote_main.cpp)
 target_link_libraries(pd-remote PRIVATE pd_sim pd_link_flags pd_wam_rig)
-add_executable(pd-console operator/pd_console_main.cpp)
-target_link_libraries(pd-console PRIVATE pd_sim pd_link_flags)
+add_executable(pd-console operator/pd_console_main.cpp operator/console_window.cpp)
+target_link_libraries(pd-console PRIVATE pd_sim pd_link_flags pd_display pd_opencv_video)

@@ -2,6 +2,8 @@
 # One-stop set-up on a fresh Debian 12 machine (as root, or a user with sudo):
 #   scripts/setup.sh sim    install packages, build, run pd-sim with its defaults (writes pd-sim-out/)
 #   scripts/setup.sh test   install packages, build, run every test (CI runs this)
+#   scripts/setup.sh window install packages, build, open the operator's window on the mock rig
+#                           (pd-remote and pd-console --window; needs a desktop: DISPLAY set)
 #   scripts/setup.sh deps   install packages only
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,6 +20,8 @@ PACKAGES=(
   libzmq3-dev cppzmq-dev
   libceres-dev zlib1g-dev
   qemu-system-x86 busybox-static kmod cpio iproute2
+  libglfw3-dev libimgui-dev
+  xvfb xdotool imagemagick
 )
 
 as_root() { if [[ $(id -u) -eq 0 ]]; then "$@"; else sudo "$@"; fi; }
@@ -52,8 +56,18 @@ case "${1:-}" in
     build
     ctest --test-dir build --output-on-failure -j "${PD_JOBS:-2}"
     ;;
+  window)
+    if [[ -z "${DISPLAY:-}" && -z "${WAYLAND_DISPLAY:-}" ]]; then
+      echo "setup: window: no desktop here (DISPLAY is not set); run it from a desktop session, or under" >&2
+      echo "       'xvfb-run -s \"-screen 0 1280x1024x24\" scripts/setup.sh window' to try it headless" >&2
+      exit 1
+    fi
+    install_deps
+    build
+    scripts/mock-rig-window.sh
+    ;;
   *)
-    echo "usage: scripts/setup.sh sim|test|deps" >&2
+    echo "usage: scripts/setup.sh sim|test|window|deps" >&2
     exit 2
     ;;
 esac

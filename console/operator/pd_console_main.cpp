@@ -1,8 +1,9 @@
 // pd-console: the operator site as its own program: the master, the predictor and the view,
 // connected to pd-remote over the network link. Here the master is the mock Phantom moved by
-// the scripted hand through the standard motion, and the view is written, not shown (the
-// console window is its own program); on the mock rig each view is scored against the truth.
-//   pd-console --key console.key --server-key remote.pub [--connect tcp://HOST:5570] [--out DIR]
+// the scripted hand through the standard motion; on the mock rig each view is scored against
+// the truth. With --window the views are shown in the operator's window (late-latched, with
+// the HUD); without, they are written (frames, an MP4 with --video).
+//   pd-console --key console.key --server-key remote.pub [--connect tcp://HOST:5570] [--out DIR] [--window]
 #include <unistd.h>
 
 #include <atomic>
@@ -14,10 +15,16 @@
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "console/common/cli.h"
 #include "console/common/heap_tuning.h"
 #include "console/common/link_flags.h"
+#include "console/display/console_keys.h"
+#include "console/operator/console_window.h"
+#include "console/operator/view_slot.h"
+#include "console/sim/alignment_targets.h"
 #include "console/sim/metrics_writer.h"
 #include "console/sim/mock_operator_rig.h"
 #include "console/sim/rig_config.h"
@@ -43,11 +50,16 @@ int main(int argc, char** argv) {
   o.delay_s = 0;
   o.jitter_s = 0;
   double connect_timeout = 30;
-  bool help = false, score_all = false;
+  bool help = false, score_all = false, at_rest = false;
+  console::ConsoleWindowConfig wc;
+  bool window = false;
+  std::string video;
+  wc.window.width = wc.window.height = 0;   // not given: the view's size
+  o.duration_s = -1;   // not given: 10 s, or with --window until the window is closed
   std::vector<cli::Flag> flags = console::link_flags(lf, link::LinkRole::Operator);
   flags.insert(flags.end(), {
-      cli::number_flag("duration", "seconds of the standard motion, from when the remote answers (default 10)",
-                       o.duration_s, 0.1, 3600),
+      cli::number_flag("duration", "seconds of the standard motion, from when the remote answers (default 10; with "
+                       "--window, until the window is closed)", o.duration_s, 0.1, 1e6),
       cli::number_flag("connect-timeout", "seconds to wait for the remote before giving up (default 30)", connect_timeout,
                        0.1, 3600),
       cli::number_flag("display-hz", "views a second (default 30)", o.display_hz, 1, 240),
@@ -59,6 +71,17 @@ int main(int argc, char** argv) {
       cli::switch_flag("score-all", "draw and score every mode every view, as pd-sim does (default: the structure "
                        "warp only where the model view cannot be shown)", score_all),
       cli::switch_flag("save-frames", "write every view: truth | delayed | plane | structure | model | shown", o.save_frames),
+      cli::switch_flag("window", "show the views in the operator's window (keys: see --help)", window),
+      cli::switch_flag("fullscreen", "the window full-screen on the primary monitor", wc.window.fullscreen),
+      cli::size_flag("window-size", "the window's size WxH (default: the view's)", wc.window.width, wc.window.height, 64,
+                     8192),
+      cli::number_flag("window-hz", "the window's refresh rate where the display sets none, e.g. Xvfb (default 60)",
+                       wc.display_hz, 1, 500),
+      cli::number_flag("max-view-age", "ms: an older view is flagged in the HUD's banner (default 1000)",
+                       wc.bounds.max_view_age_ms, 1, 1e6),
+      cli::switch_flag("trial", "start the alignment task's first trial at once (T starts the next)", wc.start_trial),
+      cli::text_flag("video", "headless: also write the shown views to this MP4 file", video),
+      cli::switch_flag("at-rest", "the mock operator lifts the stylus and holds it still (no standard motion)", at_rest),
       cli::switch_flag("help", "this text", help),
   });
   if (auto r = cli::parse(argc, argv, flags); !r) {
@@ -69,10 +92,24 @@ int main(int argc, char** argv) {
     fmt::print("{}", cli::usage("pd-console",
                                 "The operator site: the master (the mock Phantom on the standard motion), the predictor\n"
                                 "and the view, connected to pd-remote. Writes OUT/metrics.json (pd-sim's keys, plus\n"
-                                "`link`) and OUT/frames/*.png, each view scored against the true view.",
+                                "`link`) and OUT/frames/*.png, each view scored against the true view. With --window\n"
+                                "the views are shown, late-latched to the master, with the HUD; its keys:\n" +
+                                    display::key_help(),
                                 flags));
     return 0;
   }
+  const bool size_given = wc.window.width > 0;
+  if (!window && (wc.window.fullscreen || wc.start_trial || size_given)) {
+    fmt::print(stderr, "pd-console: --{}: only with --window\n",
+               wc.window.fullscreen ? "fullscreen" : wc.start_trial ? "trial" : "window-size");
+    return 2;
+  }
+  if (window && !video.empty()) {
+    fmt::print(stderr, "pd-console: --video: only without --window (in the window, R records what it shows)\n");
+    return 2;
+  }
+  if (o.duration_s < 0) o.duration_s = window ? 1e6 : 10;
+  if (window && !size_given) wc.window.width = o.width, wc.window.height = o.height;
   auto net = console::network_config(lf, link::LinkRole::Operator, "pd-console", o.seed);
   if (!net) {
     fmt::print(stderr, "pd-console: {}\n", net.error());
@@ -88,20 +125,8 @@ int main(int argc, char** argv) {
   fs::remove(fs::path(o.out_dir) / "metrics.json", ec);
 
   SteadyClock clock;
-  auto gl = render::EglContext::create_headless();
-  if (!gl) {
-    fmt::print(stderr, "pd-console: the view's renderer: {}\n", gl.error());
-    return 1;
-  }
   const auto scene = mocks::SyntheticScene::workbench();
   const geo::CameraIntrinsics camera = geo::CameraIntrinsics::elbow_camera(o.width, o.height);
-  auto truth_renderer = mocks::SceneRenderer::create(scene, camera);
-  if (!truth_renderer) {
-    fmt::print(stderr, "pd-console: the truth renderer: {}\n", truth_renderer.error());
-    return 1;
-  }
-  (*truth_renderer)->set_blur(o.rig.camera_blur_sigma_px);
-
   auto link = link::ZmqLink::open(link::LinkRole::Operator, *net, clock);
   if (!link) {
     fmt::print(stderr, "pd-console: {}\n", link.error());
@@ -139,15 +164,10 @@ int main(int argc, char** argv) {
   view_config.selector.forced = o.forced_mode;
   view_config.model_keyframes = o.model_keyframes;
   view_config.render_all = score_all;
-  auto pipeline = predict::ViewPipeline::create(camera, view_config);
-  if (!pipeline) {
-    fmt::print(stderr, "pd-console: {}\n", pipeline.error());
-    return 1;
-  }
 
   // The operator takes the master now; the motion's script starts with the stylus in the inkwell.
   const TimePoint start = clock.now();
-  sim::MockOperatorRig mock(o.rig, scene, clock, start, o.seed);
+  sim::MockOperatorRig mock(o.rig, scene, clock, start, o.seed, at_rest);
   std::mutex op_mutex;   // the master thread and the view share the site
   site::OperatorSite op(clock, mock.master, **link, mock.teleop, o.rig.home());
   std::thread master_thread([&] {
@@ -171,87 +191,201 @@ int main(int argc, char** argv) {
     }
   } stop_master{master_thread};
 
-  predict::Views views;
   sim::SimResult result;
   for (const char* m : {"delayed", "plane", "structure", "model", "shown"}) result.modes[m];
-  result.renderer = fmt::format("{} ({})", (*gl)->renderer(), (*gl)->platform());
   std::vector<double> frame_age_ms;
   uint64_t views_link_lost = 0, link_losses = 0;
-  bool was_up = true, op_anchored_reported = false;
-  cv::Mat truth;
-  predict::Mode last_mode = predict::Mode::Delayed;
-  const Duration period = from_seconds(1.0 / o.display_hz);
-  const TimePoint end = start + from_seconds(o.duration_s);
-  TimePoint next_view = start;
-  while (!g_stop && clock.now() < end) {
-    next_view += period;
-    clock.sleep_until(next_view);
-    std::optional<predict::ReceivedFrame> newest;
-    std::shared_ptr<const predict::SceneModel> model;
-    geo::Pose desired;
-    bool up;
-    std::vector<std::pair<TimePoint, geo::Pose>> arrived;
-    {
-      std::lock_guard lock(op_mutex);
-      op.receive();
-      arrived = op.take_frame_poses();
-    }
-    (*pipeline)->note_frames(arrived);
-    // Keyframe images decoded, the model rebuilt: not under the lock the master thread needs.
-    op.apply_model_updates();
-    model = op.model();             // immutable: an update replaces it
-    {
-      std::lock_guard lock(op_mutex);
-      newest = op.newest_frame();   // shares the pixels: a newer frame gets a new buffer
-      desired = op.desired();       // the pose the operator wants now, as late as possible
-      up = op.link_up();
-    }
-    if (up && !op_anchored_reported && clock.now() - start > std::chrono::seconds(2)) {
-      bool anchored;
+  console::ViewSlot slot;   // the window's view, with --window
+  cv::VideoWriter video_out;
+  // The views: drawn, scored and written on this thread, or with --window on their own (the
+  // window keeps the main thread, GLFW's rule), each with its own GL context.
+  auto run_views = [&]() -> std::expected<void, std::string> {
+    auto gl = render::EglContext::create_headless();
+    if (!gl) return std::unexpected("the view's renderer: " + gl.error());
+    result.renderer = fmt::format("{} ({})", (*gl)->renderer(), (*gl)->platform());
+    auto truth_renderer = mocks::SceneRenderer::create(scene, camera);
+    if (!truth_renderer) return std::unexpected("the truth renderer: " + truth_renderer.error());
+    (*truth_renderer)->set_blur(o.rig.camera_blur_sigma_px);
+    auto pipeline = predict::ViewPipeline::create(camera, view_config);
+    if (!pipeline) return std::unexpected(pipeline.error());
+    predict::Views views;
+    bool was_up = true, op_anchored_reported = false;
+    cv::Mat truth;
+    predict::Mode last_mode = predict::Mode::Delayed;
+    const Duration period = from_seconds(1.0 / o.display_hz);
+    const TimePoint end = start + from_seconds(o.duration_s);
+    TimePoint next_view = start;
+    while (!g_stop && clock.now() < end) {
+      next_view += period;
+      clock.sleep_until(next_view);
+      if (auto m = slot.take_mode_request()) (*pipeline)->set_forced(*m);
+      std::optional<predict::ReceivedFrame> newest;
+      std::shared_ptr<const predict::SceneModel> model;
+      geo::Pose desired;
+      TimePoint sampled;
+      bool up;
+      std::vector<std::pair<TimePoint, geo::Pose>> arrived;
       {
         std::lock_guard lock(op_mutex);
-        anchored = op.anchored();
+        op.receive();
+        arrived = op.take_frame_poses();
       }
-      if (!anchored) {
-        fmt::print(stderr, "pd-console: connected, but the remote has not said where the arm is (is its arm running? "
-                   "see pd-remote's log); no command is sent until it does\n");
-        op_anchored_reported = true;
+      (*pipeline)->note_frames(arrived);
+      // Keyframe images decoded, the model rebuilt: not under the lock the master thread needs.
+      op.apply_model_updates();
+      model = op.model();             // immutable: an update replaces it
+      {
+        std::lock_guard lock(op_mutex);
+        newest = op.newest_frame();   // shares the pixels: a newer frame gets a new buffer
+        desired = op.desired();       // the pose the operator wants now, as late as possible
+        sampled = op.last_master_time();
+        up = op.link_up();
+      }
+      if (up && !op_anchored_reported && clock.now() - start > std::chrono::seconds(2)) {
+        bool anchored;
+        {
+          std::lock_guard lock(op_mutex);
+          anchored = op.anchored();
+        }
+        if (!anchored) {
+          fmt::print(stderr, "pd-console: connected, but the remote has not said where the arm is (is its arm running? "
+                     "see pd-remote's log); no command is sent until it does\n");
+          op_anchored_reported = true;
+        }
+      }
+      if (up != was_up) {
+        const auto s = (*link)->status();
+        fmt::print(stderr, "pd-console: link {}{}{}\n", up ? "back" : "lost", s.error.empty() || up ? "" : ": ",
+                   up ? "" : s.error);
+        if (!up) ++link_losses;
+        was_up = up;
+      }
+      if (!up) ++views_link_lost;
+      if (!newest) continue;
+      if (newest->local_capture_time) frame_age_ms.push_back(ms(clock.now() - *newest->local_capture_time));
+      if (auto r = (*pipeline)->render(*newest, desired, model.get(), views); !r)
+        return std::unexpected("the view: " + r.error());
+      if (window) {
+        slot.put({0, views.shown_rgb(*newest).clone(), newest->rgb, desired, sampled, newest->local_capture_time,
+                  views.shown, views.reason});
+      }
+      if (video_out.isOpened()) {
+        cv::Mat bgr;
+        cv::cvtColor(views.shown_rgb(*newest), bgr, cv::COLOR_RGB2BGR);
+        video_out.write(bgr);
+      }
+      if (auto r = (*truth_renderer)->render(desired, truth); !r) return std::unexpected("the truth: " + r.error());
+      sim::score_views(result, views, *newest, truth, sim::is_moving(desired, newest->T_world_camera));
+      if (views.shown != last_mode) {
+        fmt::print(stderr, "pd-console: showing {}: {}\n", predict::mode_name(views.shown), views.reason);
+        last_mode = views.shown;
+      }
+      if (o.save_frames || result.frames % 30 == 1) {
+        const std::string banner =
+            up ? fmt::format("{} | age {:.0f} ms | model v{}", predict::mode_name(views.shown),
+                             frame_age_ms.empty() ? 0.0 : frame_age_ms.back(), model ? model->version : 0)
+               : std::string("LINK LOST: last frame");
+        const std::string path =
+            (fs::path(o.out_dir) / "frames" / fmt::format("frame_{:05d}.png", result.frames)).string();
+        if (!cv::imwrite(path, sim::preview_sheet(truth, *newest, views, banner)))
+          return std::unexpected(fmt::format("{}: could not write the PNG (disk full?)", path));
+        result.saved_frames.push_back(path);
       }
     }
-    if (up != was_up) {
-      const auto s = (*link)->status();
-      fmt::print(stderr, "pd-console: link {}{}{}\n", up ? "back" : "lost", s.error.empty() || up ? "" : ": ", up ? "" : s.error);
-      if (!up) ++link_losses;
-      was_up = up;
-    }
-    if (!up) ++views_link_lost;
-    if (!newest) continue;
-    if (newest->local_capture_time) frame_age_ms.push_back(ms(clock.now() - *newest->local_capture_time));
-    if (auto r = (*pipeline)->render(*newest, desired, model.get(), views); !r) {
-      fmt::print(stderr, "pd-console: the view: {}\n", r.error());
-      return 1;
-    }
-    if (auto r = (*truth_renderer)->render(desired, truth); !r) {
-      fmt::print(stderr, "pd-console: the truth: {}\n", r.error());
-      return 1;
-    }
-    sim::score_views(result, views, *newest, truth, sim::is_moving(desired, newest->T_world_camera));
-    if (views.shown != last_mode) {
-      fmt::print(stderr, "pd-console: showing {}: {}\n", predict::mode_name(views.shown), views.reason);
-      last_mode = views.shown;
-    }
-    if (o.save_frames || result.frames % 30 == 1) {
-      const std::string banner =
-          up ? fmt::format("{} | age {:.0f} ms | model v{}", predict::mode_name(views.shown),
-                           frame_age_ms.empty() ? 0.0 : frame_age_ms.back(), model ? model->version : 0)
-             : std::string("LINK LOST: last frame");
-      const std::string path = (fs::path(o.out_dir) / "frames" / fmt::format("frame_{:05d}.png", result.frames)).string();
-      if (!cv::imwrite(path, sim::preview_sheet(truth, *newest, views, banner))) {
-        fmt::print(stderr, "pd-console: {}: could not write the PNG (disk full?)\n", path);
+    return {};
+  };
+
+  std::optional<console::WindowFigures> shown;
+  if (!window) {
+    if (!video.empty()) {
+      video_out.open(video, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), o.display_hz, cv::Size(o.width, o.height));
+      if (!video_out.isOpened()) {
+        fmt::print(stderr, "pd-console: --video: {}: could not open an MP4 writer (is the folder writable?)\n", video);
         return 1;
       }
-      result.saved_frames.push_back(path);
     }
+    if (auto r = run_views(); !r) {
+      fmt::print(stderr, "pd-console: {}\n", r.error());
+      return 1;
+    }
+    video_out.release();
+  } else {
+    std::expected<void, std::string> views_done;
+    std::thread view_thread([&] {
+      views_done = run_views();
+      g_stop = true;   // the run's --duration is over, or the views failed: close the window
+    });
+    // What the window reads from the site at each latch.
+    auto latch = [&] {
+      console::Latch l;
+      const auto s = (*link)->status();
+      const auto model = op.model();
+      const auto rc = op.model_counters();
+      std::lock_guard lock(op_mutex);
+      l.desired = op.desired();
+      l.sampled = op.last_master_time();
+      display::HudState& h = l.hud;
+      h.link_up = op.link_up();
+      h.link_state = std::string(link::link_state_name(s.state));
+      h.rtt_ms = s.clock ? s.clock->rtt_ns / 1e6 : -1;
+      const double run_s = seconds(clock.now() - start);
+      h.down_mbit_s = run_s > 0 ? s.counters.bytes_received * 8 / run_s / 1e6 : 0;
+      h.link_losses = op.counters().link_losses;
+      if (model) {
+        h.model_version = model->version;
+        h.points = model->points.size();
+        h.keyframes = model->keyframes.size();
+        h.facets = model->mesh_triangles.size();
+      }
+      if (const auto& a = op.arm_report()) {
+        h.arm_known = true;
+        h.arm_lifecycle = a->lifecycle;
+        h.arm_fault = a->fault;
+        h.arm_powered = a->powered;
+      }
+      h.master_clutch = op.clutched();
+      h.buttons = op.master_buttons();
+      const auto mc = mock.master.counters();
+      const auto& oc = op.counters();
+      h.diagnostics = {
+          {"master.reports", double(mc.reports)},          {"master.bad_reports", double(mc.bad_reports)},
+          {"master.sequence_gaps", double(mc.sequence_gaps)}, {"master.read_errors", double(mc.read_errors)},
+          {"master.reconnects", double(mc.reconnects)},    {"operator.commands_sent", double(oc.commands_sent)},
+          {"operator.commands_held", double(oc.commands_held)}, {"operator.frames_received", double(oc.frames_received)},
+          {"operator.frames_rejected", double(oc.frames_rejected)}, {"operator.stale_frames", double(oc.stale_frames)},
+          {"operator.model_updates", double(rc.updates)},  {"operator.model_refused", double(rc.refused)},
+          {"link.received", double(s.counters.received)},  {"link.sent", double(s.counters.sent)},
+          {"link.gaps", double(s.counters.gaps)},          {"link.late", double(s.counters.late)},
+          {"link.duplicates", double(s.counters.duplicates)}, {"link.malformed", double(s.counters.malformed)},
+          {"link.dropped_video", double(s.counters.dropped_video)}, {"link.disconnects", double(s.counters.disconnects)},
+      };
+      if (const auto& r = op.remote_report())
+        h.diagnostics.insert(h.diagnostics.end(), r->counters.begin(), r->counters.end());
+      return l;
+    };
+    wc.out_dir = o.out_dir;
+    wc.camera = camera;
+    wc.plane_depth = plane_depth;
+    auto f = console::run_console_window(
+        wc,
+        {slot, latch,
+         [&](bool on) {
+           std::lock_guard lock(op_mutex);
+           op.set_console_clutch(on);
+         },
+         sim::alignment_targets(scene)},
+        g_stop);
+    g_stop = true;
+    view_thread.join();
+    if (!f) {
+      fmt::print(stderr, "pd-console: the window: {} (run without --window to write the views instead)\n", f.error());
+      return 1;
+    }
+    if (!views_done) {
+      fmt::print(stderr, "pd-console: {}\n", views_done.error());
+      return 1;
+    }
+    shown = std::move(*f);
   }
   g_stop = true;
   master_thread.join();   // before reading what the master thread wrote
@@ -314,6 +448,33 @@ int main(int argc, char** argv) {
       {"refused", rc.refused},
       {"resyncs_asked", oc.model_resyncs},
   };
+  if (shown) {
+    // The window: what the operator saw, and how late (the late-latched sample to the swap).
+    auto pct = [](const std::vector<double>& v, double p) {
+      return v.empty() ? nlohmann::json(nullptr) : nlohmann::json(sim::percentile(v, p));
+    };
+    metrics["display"] = {
+        {"window", true},
+        {"renderer", shown->renderer},
+        {"width", shown->width},
+        {"height", shown->height},
+        {"frames", shown->frames},
+        {"fps", shown->seconds > 0 ? shown->frames / shown->seconds : 0.0},
+        {"motion_to_photon_ms_p50", pct(shown->motion_to_photon_ms, 0.5)},
+        {"motion_to_photon_ms_p99", pct(shown->motion_to_photon_ms, 0.99)},
+        {"render_to_photon_ms_p50", pct(shown->render_to_photon_ms, 0.5)},
+        {"render_to_photon_ms_p99", pct(shown->render_to_photon_ms, 0.99)},
+        {"draw_ms_p50", pct(shown->draw_ms, 0.5)},
+        {"screenshots", shown->screenshots},
+        {"recordings", shown->recordings},
+        {"trials", shown->trials},
+    };
+    fmt::print("pd-console: window {}x{}: {} frames, {:.1f} fps; motion-to-photon p50 {:.1f} ms, p99 {:.1f} ms "
+               "(render-to-photon p50 {:.1f} ms)\n",
+               shown->width, shown->height, shown->frames, metrics["display"]["fps"].get<double>(),
+               sim::percentile(shown->motion_to_photon_ms, 0.5), sim::percentile(shown->motion_to_photon_ms, 0.99),
+               shown->render_to_photon_ms.empty() ? 0.0 : sim::percentile(shown->render_to_photon_ms, 0.5));
+  }
   const std::string path = (fs::path(o.out_dir) / "metrics.json").string();
   if (auto w = sim::write_metrics(path, metrics); !w) {
     fmt::print(stderr, "pd-console: {} (check that the folder is writable)\n", w.error());

@@ -26,9 +26,9 @@ teleop::TeleopConfig MockOperatorRig::teleop_config(const RigConfig& rig) {
 }
 
 MockOperatorRig::MockOperatorRig(const RigConfig& rig, const mocks::SyntheticScene& scene, Clock& clock,
-                                 TimePoint start, uint64_t seed)
+                                 TimePoint start, uint64_t seed, bool at_rest)
     : teleop(teleop_config(rig)),
-      human(StandardMotion::make(scene, rig.home()), teleop, rig.home(), start, kInkwell, kHandHome),
+      human(at_rest ? StandardMotion::hold(rig.home()) : StandardMotion::make(scene, rig.home()), teleop, rig.home(), start, kInkwell, kHandHome),
       bridge(clock, [this](TimePoint t) { return human.hand(t); }, encoder_zero(seed)),
       master(bridge, clock, calibration()) {}
 

@@ -13,8 +13,9 @@
 namespace pd::sim {
 
 struct MockOperatorRig {
-  // The hand starts its script at `start`.
-  MockOperatorRig(const RigConfig& rig, const mocks::SyntheticScene& scene, Clock& clock, TimePoint start, uint64_t seed);
+  // The hand starts its script at `start`; `at_rest`: it lifts the stylus and holds it still.
+  MockOperatorRig(const RigConfig& rig, const mocks::SyntheticScene& scene, Clock& clock, TimePoint start, uint64_t seed,
+                  bool at_rest = false);
   teleop::TeleopConfig teleop;
   ScriptedOperator human;
   mocks::SimPhantomBridge bridge;

@@ -27,26 +27,41 @@ void StandardMotion::move_to(const geo::Pose& to, double hold_s) {
   if (hold_s > 0) segments_.push_back({start + duration, hold_s, to, to});
 }
 
+namespace {
+constexpr double kLetterYaws[] = {-15, 10, 20, -8};
+
+// From above `target`, leaning back by `tilt` toward -y and turned by `yaw` about the vertical;
+// image rows run along -y, as at home.
+geo::Pose view(const geo::Vec3& target, double height, double tilt_deg, double yaw_deg) {
+  const geo::Vec3 down_world(0, -1, 0);
+  const geo::Vec3 offset =
+      geo::rot_z(yaw_deg * kDeg) * geo::Vec3(0, -std::sin(tilt_deg * kDeg), std::cos(tilt_deg * kDeg)) * height;
+  return geo::look_at(target + offset, target, geo::rot_z(yaw_deg * kDeg) * down_world);
+}
+}  // namespace
+
+geo::Pose StandardMotion::letter_alignment(const mocks::LetterTarget& t, int index) {
+  return view(t.centre, 0.45, 10, kLetterYaws[index % 4]);
+}
+
+StandardMotion StandardMotion::hold(const geo::Pose& home) {
+  StandardMotion m;
+  m.move_to(home, 1.0);
+  return m;
+}
+
 StandardMotion StandardMotion::make(const mocks::SyntheticScene& scene, const geo::Pose& home) {
   StandardMotion m;
-  const geo::Vec3 down_world(0, -1, 0);   // image rows run along -y, as at home
-  auto view = [&](const geo::Vec3& target, double height, double tilt_deg, double yaw_deg) {
-    // From above `target`, leaning back by `tilt` toward -y and turned by `yaw` about the vertical.
-    const geo::Vec3 offset = geo::rot_z(yaw_deg * kDeg) *
-                             geo::Vec3(0, -std::sin(tilt_deg * kDeg), std::cos(tilt_deg * kDeg)) * height;
-    return geo::look_at(target + offset, target, geo::rot_z(yaw_deg * kDeg) * down_world);
-  };
   m.move_to(home, 1.0);
   const geo::Vec3 centre = home.translation() - geo::Vec3(0, 0, home.translation().z());
   m.move_to(view(centre + geo::Vec3(0.20, 0.05, 0), 0.80, 8, 12), 0.3);
   m.move_to(view(centre + geo::Vec3(-0.20, -0.04, 0), 0.78, 12, -10), 0.3);
-  const double yaws[] = {-15, 10, 20, -8};
   int k = 0;
   for (const auto& t : scene.targets) {
-    const double yaw = yaws[k++ % 4];
+    const double yaw = kLetterYaws[k % 4];
     // Reach the neighbourhood, then align finely, then hold at the alignment.
     m.move_to(view(t.centre + geo::Vec3(0.025, -0.02, 0), 0.50, 14, yaw + 6), 0.2);
-    m.move_to(view(t.centre, 0.45, 10, yaw), 1.2);
+    m.move_to(letter_alignment(t, k++), 1.2);
   }
   m.move_to(home, 1.0);
   return m;

@@ -165,7 +165,7 @@ void ZmqLink::enqueue_locked(msg::Envelope e, std::string to, const std::string*
   // Commands, arm states and clock exchanges mean something only now: stale once the peer is
   // lost. So do model updates: every connection starts again from a snapshot.
   const bool control = e.has_command() || e.has_arm_state() || e.has_time_request() || e.has_time_reply() ||
-                       e.has_model_update() || e.has_model_resync();
+                       e.has_model_update() || e.has_model_resync() || e.has_remote_status();
   // The header, stamped in one place: appended to a body serialized before (see send()), or
   // merged into the envelope serialized here.
   msg::Envelope header;

@@ -36,6 +36,7 @@ class ModeSelector {
   explicit ModeSelector(ModeSelectorConfig config = {}) : config_(config) {}
   Mode choose(const ModeOffer& offer);
   Mode mode() const { return mode_; }
+  void set_forced(std::optional<Mode> m) { config_.forced = m; }
   // Why the last choice, in words for the HUD and the log.
   const std::string& reason() const { return reason_; }
 

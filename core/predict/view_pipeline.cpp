@@ -136,7 +136,8 @@ std::expected<void, std::string> ViewPipeline::render(const ReceivedFrame& newes
     const bool model_enough = out.offer.model_coverage >= config_.selector.keep_coverage &&
                               out.offer.keyframes_near >= config_.selector.min_keyframes;
     t = std::chrono::steady_clock::now();
-    bool surface = carved && (config_.render_all || !model_enough);
+    const bool structure_forced = config_.selector.forced == Mode::Structure;
+    bool surface = carved && (config_.render_all || !model_enough || structure_forced);
     if (!carved && !model->points.empty()) {
       const auto ps = triangulate_in_view(model->points, newest_kf.T_world_camera, newest.intrinsics);
       out.offer.mesh_facets = ps.triangles.size();

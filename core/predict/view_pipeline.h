@@ -52,6 +52,11 @@ class ViewPipeline {
   // Frames that arrived but were not drawn: their poses align the model with the link's.
   void note_frames(const std::vector<std::pair<TimePoint, geo::Pose>>& frames);
   const geo::Pose& link_to_map() const { return T_link_map_; }
+  // The operator forces a mode (the console's keys), or hands the choice back (nullopt).
+  void set_forced(std::optional<Mode> m) {
+    config_.selector.forced = m;
+    selector_.set_forced(m);
+  }
 
  private:
   ViewPipeline(ViewPipelineConfig config, const geo::CameraIntrinsics& display);

@@ -44,7 +44,8 @@ void OperatorSite::master_tick() {
     }
     // Until the master is homed its angles mean nothing, and a faulted encoder's counts
     // neither: keep it clutched.
-    clutched_ = m.clutch || !m.homed || m.in_inkwell || m.device_fault;
+    clutched_ = m.clutch || !m.homed || m.in_inkwell || m.device_fault || console_clutch_;
+    buttons_ = m.buttons;
     if (m.control == drivers::MasterControl::position) {
       teleop_.update(geo::Pose(m.stylus), clutched_);
     } else {
@@ -58,7 +59,7 @@ void OperatorSite::master_tick() {
     // (a stalled or unplugged device) must not keep the camera moving.
     const bool stale = now - rate_time_ > kRateStaleAfter;
     const double dt = last_tick_ ? std::min(seconds(now - *last_tick_), 0.05) : 0.0;
-    teleop_.update_rate(stale ? Eigen::Matrix<double, 6, 1>::Zero() : rate_, clutched_, dt);
+    teleop_.update_rate(stale ? Eigen::Matrix<double, 6, 1>::Zero() : rate_, clutched_ || console_clutch_, dt);
   }
   last_tick_ = now;
 }
@@ -102,6 +103,17 @@ void OperatorSite::receive() {
       std::lock_guard lock(model_mutex_);
       pending_model_.push_back(std::move(*e.mutable_model_update()));
       continue;
+    }
+    if (e.has_remote_status()) {
+      RemoteReport r;
+      r.received = clock_.now();
+      for (const auto& c : e.remote_status().counters()) r.counters.emplace_back(c.name(), c.value());
+      r.last_error = e.remote_status().last_error();
+      remote_report_ = std::move(r);
+      continue;
+    }
+    if (e.has_arm_state()) {
+      arm_report_ = ArmReport{clock_.now(), e.arm_state().lifecycle(), e.arm_state().fault(), e.arm_state().powered()};
     }
     // Without motor power the arm cannot follow: hold, and start again from where it is
     // once power comes (the remote follows only commands near the arm then).

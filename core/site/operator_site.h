@@ -32,6 +32,21 @@ struct OperatorCounters {
   uint64_t model_resyncs = 0;     // snapshots asked for
 };
 
+// What the remote last said about the arm, as the console's HUD shows it.
+struct ArmReport {
+  TimePoint received{};
+  std::string lifecycle;   // "idle", "active", "fault"
+  std::string fault;
+  bool powered = false;
+};
+
+// The remote's counters by name (its drivers and site), for the diagnostics window.
+struct RemoteReport {
+  TimePoint received{};
+  std::vector<std::pair<std::string, double>> counters;
+  std::string last_error;
+};
+
 class OperatorSite {
  public:
   OperatorSite(Clock& clock, drivers::MasterDevice& master, link::Transport& link, teleop::TeleopConfig teleop,
@@ -51,6 +66,13 @@ class OperatorSite {
   void apply_model_updates();
   const geo::Pose& desired() const { return teleop_.desired(); }
   bool clutched() const { return clutched_; }
+  // The console's own clutch (a key): holds the camera where it is while the master moves
+  // freely, as the master's clutch button does; teleop re-anchors on release.
+  void set_console_clutch(bool on) { console_clutch_ = on; }
+  bool console_clutch() const { return console_clutch_; }
+  uint32_t master_buttons() const { return buttons_; }   // bit k: button k+1 held
+  const std::optional<ArmReport>& arm_report() const { return arm_report_; }
+  const std::optional<RemoteReport>& remote_report() const { return remote_report_; }
   const std::optional<predict::ReceivedFrame>& newest_frame() const { return newest_; }
   // The capture time and pose of every frame received since the last call (a view that
   // shows only the newest still learns the poses of all, to align the model with them).
@@ -76,6 +98,10 @@ class OperatorSite {
   link::Transport& link_;
   teleop::TeleopMapping teleop_;
   bool clutched_ = true;
+  uint32_t buttons_ = 0;
+  bool console_clutch_ = false;
+  std::optional<ArmReport> arm_report_;
+  std::optional<RemoteReport> remote_report_;
   uint64_t sequence_ = 0;
   TimePoint last_master_time_{};
   uint32_t epoch_ = 0;

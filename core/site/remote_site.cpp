@@ -90,6 +90,11 @@ void RemoteSite::take_commands() {
 void RemoteSite::control_tick(double dt) {
   take_commands();
   const TimePoint now = clock_.now();
+  // First, so that a failing arm still reports its counters.
+  if (now >= next_status_) {
+    next_status_ = now + config_.status_period;
+    send_status();
+  }
   // The operator's connection dropped (its process died, the network went): stop at once,
   // where the arm is, and stay until it is back and commands again.
   if (!link_.peer_present()) {
@@ -184,6 +189,51 @@ void RemoteSite::control_tick(double dt) {
   }
 }
 
+void RemoteSite::send_status() {
+  link::msg::Envelope e;
+  auto* st = e.mutable_remote_status();
+  st->set_time_ns(link::to_ns(clock_.now()));
+  auto add = [&](const char* name, uint64_t v) {
+    auto* c = st->add_counters();
+    c->set_name(name);
+    c->set_value(double(v));
+  };
+  const drivers::ArmCounters a = arm_.counters();
+  add("arm.cycles", a.cycles);
+  add("arm.missing_replies", a.missing_replies);
+  add("arm.late_replies", a.late_replies);
+  add("arm.bad_frames", a.bad_frames);
+  add("arm.error_frames", a.error_frames);
+  add("arm.watchdog_holds", a.watchdog_holds);
+  add("arm.saturated_torques", a.saturated_torques);
+  add("arm.limited_setpoints", a.limited_setpoints);
+  add("arm.held_off_commands", a.held_off_commands);
+  add("arm.rejected_commands", a.rejected_commands);
+  drivers::CameraCounters c;
+  {
+    std::lock_guard lock(camera_counters_mutex_);
+    c = camera_counters_;
+  }
+  add("camera.frames", c.frames);
+  add("camera.dropped", c.dropped);
+  add("camera.bad_buffers", c.bad_buffers);
+  add("camera.sequence_resets", c.sequence_resets);
+  const RemoteCounters& r = counters_;
+  add("remote.commands", r.commands);
+  add("remote.stale_commands", r.stale_commands);
+  add("remote.rejected_commands", r.rejected_commands);
+  add("remote.ik_failures", r.ik_failures);
+  add("remote.frames_sent", r.frames_sent);
+  add("remote.camera_errors", r.camera_errors);
+  add("remote.arm_errors", r.arm_errors);
+  add("remote.peer_holds", r.peer_holds);
+  add("remote.commands_awaiting_operator", r.commands_awaiting_operator);
+  add("remote.model_updates", r.model_updates);
+  add("remote.model_resyncs", r.model_resyncs);
+  st->set_last_error(last_error());
+  link_.send(std::move(e));
+}
+
 std::optional<geo::Pose> RemoteSite::camera_pose_at(TimePoint t) const {
   std::lock_guard lock(history_mutex_);
   if (history_.empty()) return std::nullopt;
@@ -202,6 +252,10 @@ std::optional<geo::Pose> RemoteSite::camera_pose_at(TimePoint t) const {
 
 void RemoteSite::camera_tick() {
   auto f = camera_.next(std::chrono::milliseconds(0));
+  {
+    std::lock_guard lock(camera_counters_mutex_);
+    camera_counters_ = camera_.counters();
+  }
   if (!f) {
     ++counters_.camera_errors;
     set_error(f.error());

@@ -24,6 +24,7 @@ struct RemoteConfig {
   geo::CameraIntrinsics camera;
   teleop::PoseLimits limits;
   Duration arm_state_period = std::chrono::milliseconds(100);
+  Duration status_period = std::chrono::seconds(1);   // the drivers' counters, for the console's diagnostics
   Duration command_timeout = std::chrono::milliseconds(500);  // no command for this long: hold
   // How long before its timestamp a frame was exposed (a camera that stamps the end of the
   // frame, a known exposure delay): the pose is taken at capture_time - camera_latency.
@@ -80,6 +81,7 @@ class RemoteSite {
  private:
   void take_commands();
   void send_frame(const drivers::Frame& frame, const geo::Pose& pose);
+  void send_status();
   Clock& clock_;
   drivers::Arm& arm_;
   drivers::Camera& camera_;
@@ -98,7 +100,9 @@ class RemoteSite {
   bool await_operator_ = false;      // power came (or a new console): wait for a command near the arm
   std::vector<double> q_measured_;   // the last cycle's joints
   uint64_t operator_session_ = 0;
-  TimePoint next_arm_state_{};
+  TimePoint next_arm_state_{}, next_status_{};
+  mutable std::mutex camera_counters_mutex_;   // the camera thread's counters, sent by the control thread
+  drivers::CameraCounters camera_counters_;
   RemoteCounters counters_;
   void set_error(std::string e);
   mutable std::mutex error_mutex_;   // both threads report errors

@@ -1,6 +1,8 @@
 // The remote site on the mock arm: commands from the link, speed limits, bad input.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <cmath>
 #include <cstdio>
 
@@ -103,6 +105,24 @@ TEST_F(RemoteSiteTest, WhenTheOperatorsConnectionGoesTheArmStopsAndIgnoresWhatSt
   remote_end.present = true;
   run(1.0, [&] { command(link::to_msg(target)); });
   EXPECT_GT((kin.camera_pose(arm.q()).translation() - stopped.translation()).norm(), 0.1);
+}
+
+TEST_F(RemoteSiteTest, TheDriversCountersReachTheConsoleOnceASecond) {
+  run(2.5);
+  std::vector<link::msg::RemoteStatus> got;
+  for (auto& e : net.operator_end().receive())
+    if (e.has_remote_status()) got.push_back(e.remote_status());
+  ASSERT_GE(got.size(), 2u);
+  ASSERT_LE(got.size(), 4u) << "about once a second, not every cycle";
+  std::map<std::string, double> last;
+  for (const auto& c : got.back().counters()) last[c.name()] = c.value();
+  for (const char* name : {"arm.cycles", "arm.missing_replies", "arm.error_frames", "camera.frames", "camera.dropped",
+                           "remote.commands", "remote.frames_sent"})
+    EXPECT_TRUE(last.contains(name)) << name;
+  // The counts are the driver's own: the arm has cycled at 500 Hz for about 2 s by then.
+  EXPECT_NEAR(last["arm.cycles"], double(wam.counters().cycles), 600);
+  EXPECT_GT(last["arm.cycles"], 500);
+  EXPECT_EQ(last["arm.missing_replies"], 0);
 }
 
 TEST_F(RemoteSiteTest, TheCameraPoseAtACaptureTimeIsWithinAMillimetreAt30CmPerSecond) {

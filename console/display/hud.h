@@ -1,0 +1,83 @@
+#pragma once
+// The heads-up display over the predicted view (Dear ImGui): plain data in, panels out. The
+// panels sit in two side columns and a banner strip at the top, never over the centre of the
+// view, where the operator looks.
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace pd::display {
+
+struct HudState {
+  // What is shown, and why.
+  std::string mode = "delayed";
+  std::string reason;
+  bool forced = false;
+  bool raw_delayed = false;       // the operator asked for the delayed video itself
+  double view_age_ms = -1;        // the shown frame's capture to now (< 0: no frame yet)
+  // Link.
+  bool link_up = false;
+  std::string link_state;
+  double rtt_ms = -1;
+  double down_mbit_s = 0;
+  uint64_t link_losses = 0;
+  // Model.
+  uint64_t model_version = 0;
+  size_t points = 0, keyframes = 0, facets = 0;
+  // Arm (from the remote's last report).
+  bool arm_known = false;
+  std::string arm_lifecycle;
+  std::string arm_fault;
+  bool arm_powered = false;
+  // Master.
+  bool master_clutch = true;
+  bool console_clutch = false;
+  uint32_t buttons = 0;
+  // The display itself.
+  double display_fps = 0, render_fps = 0;
+  double motion_to_photon_ms = -1;   // the late-latched master sample to the buffer swap
+  double render_to_photon_ms = -1;   // the pose the view was rendered for, to the swap
+  bool recording = false;
+  // The alignment trial, when one runs.
+  bool trial_active = false;
+  char trial_letter = 0;
+  double trial_s = 0;
+  double trial_position_mm = 0, trial_angle_deg = 0;
+  bool trial_within = false;
+  std::vector<float> trial_position_history_mm;
+  std::string last_trial;   // the last finished trial, in words
+  // The diagnostics window: every counter by name (the console's drivers and link, the remote's).
+  std::vector<std::pair<std::string, double>> diagnostics;
+};
+
+struct HudBounds {
+  double max_view_age_ms = 1000;   // an older view is flagged: the operator must not trust it
+};
+
+// The banner's warnings, worst first (empty: no banner).
+std::vector<std::string> hud_warnings(const HudState& s, const HudBounds& bounds);
+
+struct Rect {
+  float x = 0, y = 0, w = 0, h = 0;
+  bool intersects(const Rect& o) const { return x < o.x + o.w && o.x < x + w && y < o.y + o.h && o.y < y + h; }
+};
+
+struct HudLayout {
+  Rect centre;                 // kept clear
+  Rect banner;                 // warnings, top strip
+  Rect left, right;            // the panels' columns
+};
+// For a view of w x h pixels drawn at (x, y) in the window.
+HudLayout hud_layout(float x, float y, float w, float h);
+
+// The HUD's text, line by line, as the panels show it (the screenshot's hud_N.txt, tests).
+std::vector<std::string> hud_lines(const HudState& s, const HudBounds& bounds);
+
+// Draws into the current ImGui frame.
+void draw_hud(const HudState& s, const HudBounds& bounds, const HudLayout& layout, bool show_panels,
+              bool show_diagnostics);
+
+}  // namespace pd::display

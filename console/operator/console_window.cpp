@@ -1,0 +1,236 @@
+#include "console/operator/console_window.h"
+
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <fmt/format.h>
+#include <imgui.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "console/display/console_keys.h"
+#include "console/display/timewarp.h"
+#include "console/sim/metrics_writer.h"
+
+namespace pd::console {
+
+namespace {
+namespace fs = std::filesystem;
+using display::ConsoleAction;
+
+double ms(Duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
+
+// Events in the last second, for the HUD's rates.
+struct Rate {
+  std::deque<TimePoint> times;
+  double per_second(TimePoint now) {
+    times.push_back(now);
+    while (!times.empty() && now - times.front() > std::chrono::seconds(1)) times.pop_front();
+    return double(times.size());
+  }
+};
+
+std::expected<void, std::string> write_png(const fs::path& path, const cv::Mat& rgb) {
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  if (!cv::imwrite(path.string(), bgr)) return std::unexpected(fmt::format("{}: could not write (disk full?)", path.string()));
+  return {};
+}
+}  // namespace
+
+std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindowConfig& config,
+                                                             ConsoleWindowSources src, std::atomic<bool>& stop) {
+  auto win = display::WindowDisplay::open(config.window);
+  if (!win) return std::unexpected(win.error());
+  display::WindowDisplay& w = **win;
+  WindowFigures fig;
+  fig.renderer = w.renderer();
+  const fs::path out(config.out_dir);
+  std::error_code ec;
+  fs::create_directories(out / "trials", ec);
+  if (ec) return std::unexpected(fmt::format("{}: cannot create: {}", (out / "trials").string(), ec.message()));
+
+  display::AlignmentTask task(src.targets, {});
+  const auto clock_now = [] { return std::chrono::steady_clock::now(); };
+  const TimePoint start = clock_now();
+  if (config.start_trial && !task.empty()) task.start_next(start);
+  bool show_hud = true, show_diag = false, clutch = false, raw = false;
+  std::optional<predict::Mode> forced;
+  cv::VideoWriter recording;
+  uint64_t uploaded_serial = 0;
+  bool uploaded_raw = false;
+  std::vector<std::vector<Eigen::Vector2d>> outline;   // the running trial's, in view pixels
+  int outline_trial = -1;
+  std::string last_trial;
+  Rate display_rate, view_rate;
+  double render_fps = 0, last_mtp = -1, last_rtp = -1;
+  const Duration period = from_seconds(1.0 / config.display_hz);
+  TimePoint next = start;
+  // A finished (or abandoned) trial's result file and its line in the HUD.
+  auto record_trial = [&](const nlohmann::json& done) -> std::expected<void, std::string> {
+    const std::string name =
+        fmt::format("trial_{:02d}_{}.json", done["trial"].get<int>(), done["letter"].get<std::string>());
+    if (auto r = sim::write_metrics((out / "trials" / name).string(), done); !r) return r;
+    last_trial = done["aligned"].get<bool>() ? fmt::format("{}: aligned in {:.1f} s", done["letter"].get<std::string>(),
+                                                           done["time_to_align_s"].get<double>())
+                                             : fmt::format("{}: not aligned", done["letter"].get<std::string>());
+    fmt::print(stderr, "pd-console: trial {}\n", last_trial);
+    nlohmann::json summary = done;
+    summary.erase("samples");
+    fig.trials.push_back(std::move(summary));
+    return {};
+  };
+  while (!stop && !w.should_close()) {
+    // Paced here: a display without a refresh to wait on (Xvfb) would otherwise spin.
+    next = std::max(next + period, clock_now() - period);
+    std::this_thread::sleep_until(next);
+    bool screenshot = false;
+    for (int key : w.poll_keys()) {
+      const auto a = display::action_for_key(key);
+      if (!a) continue;
+      const TimePoint now = clock_now();
+      switch (*a) {
+        case ConsoleAction::ModeAuto:
+        case ConsoleAction::ModePlane:
+        case ConsoleAction::ModeStructure:
+        case ConsoleAction::ModeModel:
+          raw = false;
+          forced = *a == ConsoleAction::ModePlane       ? std::optional(predict::Mode::Plane)
+                   : *a == ConsoleAction::ModeStructure ? std::optional(predict::Mode::Structure)
+                   : *a == ConsoleAction::ModeModel     ? std::optional(predict::Mode::Model)
+                                                        : std::nullopt;
+          src.views.request_mode(forced);
+          break;
+        case ConsoleAction::ModeRawDelayed: raw = true; break;
+        case ConsoleAction::Clutch:
+          clutch = !clutch;
+          src.set_console_clutch(clutch);
+          break;
+        case ConsoleAction::Record:
+          if (recording.isOpened()) {
+            recording.release();
+          } else {
+            const fs::path p = out / fmt::format("recording_{}.mp4", ++fig.recordings);
+            recording.open(p.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), config.display_hz,
+                           cv::Size(w.framebuffer_width(), w.framebuffer_height()));
+            if (!recording.isOpened()) last_trial = fmt::format("could not record to {}", p.string());
+          }
+          break;
+        case ConsoleAction::ToggleHud: show_hud = !show_hud; break;
+        case ConsoleAction::ToggleDiagnostics: show_diag = !show_diag; break;
+        case ConsoleAction::Screenshot: screenshot = true; break;
+        case ConsoleAction::NextTrial: task.start_next(now); break;
+        case ConsoleAction::AbortTrial: task.abort(now); break;
+        case ConsoleAction::Quit: stop = true; break;
+      }
+    }
+    const RenderedView view = src.views.get();
+    if (view.serial != 0 && (view.serial != uploaded_serial || raw != uploaded_raw)) {
+      if (auto r = w.set_view(raw ? view.delayed : view.shown); !r) return std::unexpected(r.error());
+      if (view.serial != uploaded_serial) render_fps = view_rate.per_second(clock_now());
+      uploaded_serial = view.serial;
+      uploaded_raw = raw;
+    }
+    // The late latch: the pose the operator commands now, as close to the swap as the loop allows.
+    Latch l = src.latch();
+    const Eigen::Matrix3d H = raw || view.serial == 0
+                                  ? Eigen::Matrix3d::Identity()
+                                  : display::timewarp_homography(config.camera, view.T_world_rendered, l.desired,
+                                                                 config.plane_depth);
+    w.begin_frame();
+    const TimePoint now = clock_now();
+    display::HudState& hud = l.hud;
+    hud.mode = std::string(predict::mode_name(view.mode));
+    hud.reason = view.reason;
+    hud.forced = forced.has_value();
+    hud.raw_delayed = raw;
+    hud.view_age_ms = view.frame_captured ? ms(now - *view.frame_captured) : -1;
+    hud.display_fps = display_rate.per_second(now);
+    hud.render_fps = render_fps;
+    hud.motion_to_photon_ms = last_mtp;
+    hud.render_to_photon_ms = last_rtp;
+    hud.recording = recording.isOpened();
+    hud.console_clutch = clutch;
+    hud.last_trial = last_trial;
+    if (const auto* target = task.active()) {
+      hud.trial_active = true;
+      hud.trial_letter = target->letter;
+      hud.trial_s = task.elapsed_s(now);
+      hud.trial_position_mm = task.last_residual().head<3>().norm() * 1000;
+      hud.trial_angle_deg = task.last_residual().tail<3>().norm() * 180 / M_PI;
+      hud.trial_within = task.within();
+      for (const auto& h : task.history()) hud.trial_position_history_mm.push_back(float(h.y() * 1000));
+      if (outline_trial != task.trials_started()) {
+        outline = display::outline_in_view(*target, config.camera);
+        outline_trial = task.trials_started();
+      }
+    }
+    const float vs = w.view_scale(), vx = w.view_x(), vy = w.view_y();
+    ImDrawList* draw = ImGui::GetBackgroundDrawList();
+    if (hud.trial_active) {
+      // The letter's outline where it is in a view from the target pose: aligned, they coincide.
+      for (const auto& line : outline) {
+        std::vector<ImVec2> pts;
+        for (const auto& p : line) pts.emplace_back(vx + float(p.x() + 0.5) * vs, vy + float(p.y() + 0.5) * vs);
+        draw->AddPolyline(pts.data(), int(pts.size()), IM_COL32(255, 255, 255, 235), ImDrawFlags_Closed, 2.0f);
+      }
+    }
+    const float view_w = float(config.camera.width) * vs, view_h = float(config.camera.height) * vs;
+    if (raw) draw->AddRect(ImVec2(vx + 2, vy + 2), ImVec2(vx + view_w - 2, vy + view_h - 2), IM_COL32(230, 30, 30, 255), 0, 0, 4);
+    const display::HudLayout layout = display::hud_layout(vx, vy, view_w, view_h);
+    display::draw_hud(hud, config.bounds, layout, show_hud, show_diag);
+    cv::Mat window_rgb;
+    auto swap = w.present(H, screenshot || recording.isOpened() ? &window_rgb : nullptr);
+    if (!swap) return std::unexpected(swap.error());
+    ++fig.frames;
+    last_mtp = ms(swap->after_swap - l.sampled);
+    fig.motion_to_photon_ms.push_back(last_mtp);
+    fig.draw_ms.push_back(ms(swap->after_swap - now));
+    if (view.serial != 0 && !raw) {
+      last_rtp = ms(swap->after_swap - view.pose_sampled);
+      fig.render_to_photon_ms.push_back(last_rtp);
+    }
+    if (recording.isOpened() && !window_rgb.empty()) {
+      cv::Mat bgr;
+      cv::cvtColor(window_rgb, bgr, cv::COLOR_RGB2BGR);
+      recording.write(bgr);
+    }
+    if (screenshot && !window_rgb.empty()) {
+      const int n = ++fig.screenshots;
+      if (auto r = write_png(out / fmt::format("screenshot_{}.png", n), window_rgb); !r) return std::unexpected(r.error());
+      if (view.serial != 0) {
+        if (auto r = write_png(out / fmt::format("view_{}.png", n), raw ? view.delayed : view.shown); !r)
+          return std::unexpected(r.error());
+      }
+      nlohmann::json j = {
+          {"view_rect", {vx, vy, view_w, view_h}},
+          {"view_scale", vs},
+          {"homography", {H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2), H(2, 0), H(2, 1), H(2, 2)}},
+          {"mode", raw ? "raw delayed" : hud.mode},
+          {"hud", display::hud_lines(hud, config.bounds)},
+          {"hud_rects", nlohmann::json::array()},
+      };
+      for (const auto& r : {layout.banner, layout.left, layout.right}) j["hud_rects"].push_back({r.x, r.y, r.w, r.h});
+      if (auto r = sim::write_metrics((out / fmt::format("screenshot_{}.json", n)).string(), j); !r)
+        return std::unexpected(r.error());
+      fmt::print(stderr, "pd-console: screenshot {} ({})\n", (out / fmt::format("screenshot_{}.png", n)).string(),
+                 raw ? "raw delayed" : hud.mode);
+    }
+    if (auto done = task.update(clock_now(), l.desired, raw ? "raw delayed" : hud.mode))
+      if (auto r = record_trial(*done); !r) return std::unexpected(r.error());
+  }
+  // A trial still running at the end is kept, as not aligned.
+  task.abort(clock_now());
+  if (auto done = task.update(clock_now(), geo::Pose::Identity(), "")) {
+    if (auto r = record_trial(*done); !r) return std::unexpected(r.error());
+  }
+  fig.seconds = seconds(clock_now() - start);
+  fig.width = w.framebuffer_width();
+  fig.height = w.framebuffer_height();
+  return fig;
+}
+
+}  // namespace pd::console

@@ -1,0 +1,61 @@
+#pragma once
+// pd-console's window loop: at the display's rate, latches the operator's newest pose, shows
+// the newest rendered view re-projected to it (the late latch), draws the HUD, the alignment
+// task's outline and the diagnostics, handles the keys, and measures motion-to-photon latency.
+// Runs on the main thread (GLFW's rule); the views are rendered on another (see ViewSlot).
+#include <atomic>
+#include <expected>
+#include <functional>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "console/display/alignment_task.h"
+#include "console/display/hud.h"
+#include "console/display/window_display.h"
+#include "console/operator/view_slot.h"
+#include "core/geometry/camera_model.h"
+
+namespace pd::console {
+
+// What the window reads from the operator site at each latch (under the site's lock).
+struct Latch {
+  geo::Pose desired = geo::Pose::Identity();
+  TimePoint sampled{};   // the master sample behind `desired`
+  display::HudState hud;   // the site's part of the HUD (link, model, arm, master, diagnostics)
+};
+
+struct ConsoleWindowConfig {
+  display::WindowConfig window;
+  double display_hz = 60;          // the loop's rate where the swap does not wait for a refresh
+  std::string out_dir;             // screenshots, recordings, trial results
+  geo::CameraIntrinsics camera;    // the view's
+  double plane_depth = 0.5;        // m: the late latch re-projects through this plane
+  display::HudBounds bounds;
+  bool start_trial = false;        // the alignment task's first trial at start
+};
+
+struct ConsoleWindowSources {
+  ViewSlot& views;
+  std::function<Latch()> latch;
+  std::function<void(bool)> set_console_clutch;
+  std::vector<display::AlignmentTarget> targets;
+};
+
+struct WindowFigures {
+  uint64_t frames = 0;
+  double seconds = 0;
+  std::vector<double> motion_to_photon_ms, render_to_photon_ms, draw_ms;
+  std::string renderer;
+  int width = 0, height = 0;
+  int screenshots = 0, recordings = 0;
+  std::vector<nlohmann::json> trials;
+};
+
+std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindowConfig& config,
+                                                             ConsoleWindowSources sources, std::atomic<bool>& stop);
+
+}  // namespace pd::console

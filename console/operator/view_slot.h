@@ -1,0 +1,60 @@
+#pragma once
+// The newest view the view thread rendered, handed to the window thread, which shows it as
+// many times as the display refreshes (each time re-latched to the operator's newest pose).
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "core/geometry/pose.h"
+#include "core/predict/predictor.h"
+#include "drivers/clock.h"
+
+namespace pd::console {
+
+struct RenderedView {
+  uint64_t serial = 0;             // 0: none yet
+  cv::Mat shown;                   // the chosen mode's image, for T_world_rendered
+  cv::Mat delayed;                 // the newest frame as it arrived (raw delayed video)
+  geo::Pose T_world_rendered = geo::Pose::Identity();
+  TimePoint pose_sampled{};        // when the master sample behind that pose was read
+  std::optional<TimePoint> frame_captured;   // the newest frame's capture, in this site's clock
+  predict::Mode mode = predict::Mode::Delayed;
+  std::string reason;
+};
+
+class ViewSlot {
+ public:
+  void put(RenderedView v) {
+    std::lock_guard lock(mutex_);
+    v.serial = ++serial_;
+    view_ = std::move(v);
+  }
+  // A copy of the newest (images shared, not copied: the view thread writes new buffers).
+  RenderedView get() const {
+    std::lock_guard lock(mutex_);
+    return view_;
+  }
+  // Requests from the window to the view thread: the operator forced a mode.
+  void request_mode(std::optional<predict::Mode> m) {
+    std::lock_guard lock(mutex_);
+    mode_request_ = m;
+    has_request_ = true;
+  }
+  std::optional<std::optional<predict::Mode>> take_mode_request() {
+    std::lock_guard lock(mutex_);
+    if (!has_request_) return std::nullopt;
+    has_request_ = false;
+    return mode_request_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  RenderedView view_;
+  uint64_t serial_ = 0;
+  std::optional<predict::Mode> mode_request_;
+  bool has_request_ = false;
+};
+
+}  // namespace pd::console

@@ -1,0 +1,222 @@
+// pd-console's window under Xvfb, against pd-remote on the mock rig: the screen (ImageMagick's
+// `import -window root`) shows the predicted view the console rendered offscreen, with the HUD
+// around it naming the mode and the delay; forcing the raw delayed video (key 5, sent with
+// xdotool as a person's key press) changes what the screen shows. Also: headless, --video
+// writes an MP4 a reader can play back.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "tests/support/child_process.h"
+
+namespace {
+
+using pd::test::Child;
+using pd::test::read_file;
+using pd::test::wait_for_text;
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+// A command's stdout (and whether it exited 0).
+std::pair<bool, std::string> run(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return {false, ""};
+  char buf[256];
+  while (size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+  return {::pclose(p) == 0, out};
+}
+
+double psnr(const cv::Mat& a, const cv::Mat& b) { return cv::PSNR(a, b); }
+
+cv::Rect to_rect(const nlohmann::json& r) {
+  return cv::Rect(int(std::lround(r[0].get<double>())), int(std::lround(r[1].get<double>())),
+                  int(std::lround(r[2].get<double>())), int(std::lround(r[3].get<double>())));
+}
+
+class ConsoleWindow : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = fs::temp_directory_path() /
+          fmt::format("pd-console-window-{}-{}", ::getpid(), ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    for (const char* who : {"remote", "console"}) {
+      Child k({PD_DIAG, "keygen", (dir / who).string()}, dir / fmt::format("keygen-{}.log", who));
+      ASSERT_EQ(k.wait(10s), 0) << read_file(dir / fmt::format("keygen-{}.log", who));
+    }
+    port = 20000 + (::getpid() * 13 + ::testing::UnitTest::GetInstance()->random_seed()) % 20000;
+  }
+  void TearDown() override {
+    if (!HasFailure() && !std::getenv("PD_KEEP_TEST_DIR")) fs::remove_all(dir);
+  }
+  std::vector<std::string> remote_args() const {
+    return {PD_REMOTE, "--key", (dir / "remote.key").string(), "--allow", (dir / "console.pub").string(),
+            "--listen", fmt::format("tcp://127.0.0.1:{}", port), "--duration", "120", "--status-every", "0",
+            "--add-delay", "0.15"};
+  }
+  std::vector<std::string> console_args(const fs::path& out) const {
+    return {PD_CONSOLE, "--key", (dir / "console.key").string(), "--server-key", (dir / "remote.pub").string(),
+            "--connect", fmt::format("tcp://127.0.0.1:{}", port), "--add-delay", "0.15", "--out", out.string()};
+  }
+  fs::path dir;
+  int port = 0;
+};
+
+TEST_F(ConsoleWindow, TheScreenShowsThePredictedViewAndTheHud) {
+  ASSERT_TRUE(run("command -v Xvfb && command -v xdotool && command -v import").first)
+      << "Xvfb, xdotool and ImageMagick's import are needed (scripts/setup.sh deps installs them)";
+  // A display of our own: a number from the pid, so parallel runs do not meet.
+  const int display_number = 100 + ::getpid() % 400;
+  const std::string display = fmt::format(":{}", display_number);
+  Child xvfb({"/usr/bin/Xvfb", display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"}, dir / "xvfb.log");
+  const fs::path socket = fmt::format("/tmp/.X11-unix/X{}", display_number);
+  for (int i = 0; i < 200 && !fs::exists(socket); ++i) std::this_thread::sleep_for(50ms);
+  ASSERT_TRUE(fs::exists(socket)) << read_file(dir / "xvfb.log");
+  const std::string env_display = "DISPLAY=" + display;
+
+  Child remote(remote_args(), dir / "remote.log");
+  ASSERT_TRUE(wait_for_text(dir / "remote.log", "listening on", 30s)) << read_file(dir / "remote.log");
+  // The hand at rest: the view holds still, so the screen, grabbed a moment after the
+  // console's own screenshot, shows the same view.
+  auto ca = console_args(dir / "console");
+  ca.insert(ca.end(), {"--window", "--at-rest", "--window-hz", "30", "--display-hz", "10"});
+  Child console(ca, dir / "console.log", {env_display});
+  ASSERT_TRUE(wait_for_text(dir / "console.log", "showing plane", 60s)) << read_file(dir / "console.log");
+  std::this_thread::sleep_for(3s);   // a few views, the model's first updates
+
+  const std::string xdo = fmt::format("DISPLAY={} xdotool", display);
+  const auto [found, wid_text] = run(xdo + " search --sync --name pd-console | head -1");
+  ASSERT_TRUE(found && !wid_text.empty()) << "no pd-console window on " << display;
+  const std::string wid = wid_text.substr(0, wid_text.find('\n'));
+  const auto [geo_ok, geometry] = run(fmt::format("{} getwindowgeometry --shell {}", xdo, wid));
+  ASSERT_TRUE(geo_ok) << geometry;
+  int wx = 0, wy = 0;
+  std::sscanf(geometry.substr(geometry.find("X=")).c_str(), "X=%d", &wx);
+  std::sscanf(geometry.substr(geometry.find("Y=")).c_str(), "Y=%d", &wy);
+
+  // A key press as a person makes it (the focused window gets it), then the screen.
+  auto press = [&](const char* key) {
+    ASSERT_TRUE(run(fmt::format("{} windowfocus --sync {} key {}", xdo, wid, key)).first) << key;
+  };
+  auto grab = [&](const char* name) {
+    const fs::path p = dir / name;
+    EXPECT_TRUE(run(fmt::format("DISPLAY={} import -window root {}", display, p.string())).first);
+    cv::Mat screen = cv::imread(p.string());
+    EXPECT_FALSE(screen.empty()) << p;
+    return screen;
+  };
+  auto shot = [&](int n) {
+    EXPECT_TRUE(wait_for_text(dir / "console.log", fmt::format("screenshot_{}.png", n), 20s)) << read_file(dir / "console.log");
+    return nlohmann::json::parse(read_file(dir / "console" / fmt::format("screenshot_{}.json", n)));
+  };
+
+  press("F12");
+  const cv::Mat screen1 = grab("screen1.png");
+  const auto j1 = shot(1);
+  const cv::Mat view1 = cv::imread((dir / "console" / "view_1.png").string());
+  const cv::Mat own1 = cv::imread((dir / "console" / "screenshot_1.png").string());
+  ASSERT_FALSE(view1.empty());
+  ASSERT_FALSE(own1.empty());
+  ASSERT_GE(screen1.cols, wx + own1.cols);
+  ASSERT_GE(screen1.rows, wy + own1.rows);
+  const cv::Mat window1 = screen1(cv::Rect(wx, wy, own1.cols, own1.rows));
+
+  // The centre of the view (the HUD keeps off it): the screen shows the offscreen render.
+  const cv::Rect view_rect = to_rect(j1["view_rect"]);
+  ASSERT_EQ(view_rect.width, view1.cols);   // the window is the view's size: one pixel each
+  const cv::Rect centre_in_view(view1.cols / 4, view1.rows / 4, view1.cols / 2, view1.rows / 2);
+  const cv::Rect centre_in_window = centre_in_view + view_rect.tl();
+  const double centre_db = psnr(window1(centre_in_window), view1(centre_in_view));
+  EXPECT_GT(centre_db, 30.0) << "the screen's centre against the console's offscreen view";
+  std::printf("screen centre against the offscreen view: %.1f dB (mode %s)\n", centre_db,
+              j1["mode"].get<std::string>().c_str());
+  // The mode the hierarchy chose and the delay are in the HUD the console drew, and the
+  // screen shows that HUD: its panels match the console's own read-back of the frame.
+  const std::string mode1 = j1["mode"];
+  EXPECT_TRUE(mode1 == "plane" || mode1 == "structure" || mode1 == "model") << mode1;
+  bool has_mode = false, has_delay = false;
+  for (const auto& line : j1["hud"]) {
+    const std::string l = line;
+    has_mode |= l.starts_with("MODE " + mode1);
+    int rtt = 0;
+    if (std::sscanf(l.c_str(), "delay (rtt) %d ms", &rtt) == 1) has_delay = rtt > 250 && rtt < 450;
+  }
+  EXPECT_TRUE(has_mode) << j1["hud"].dump();
+  EXPECT_TRUE(has_delay) << "the HUD's delay line, for a 300 ms round trip: " << j1["hud"].dump();
+  const cv::Rect left = to_rect(j1["hud_rects"][1]);
+  EXPECT_EQ((left & centre_in_window).area(), 0) << "the HUD covers the centre";
+  // The mode line: the panel's top rows, on the screen and in the console's frame.
+  const cv::Rect mode_line(left.x, left.y, left.width, 20);
+  EXPECT_GT(psnr(window1(mode_line), own1(mode_line)), 25.0) << "the screen's HUD against the console's";
+  cv::Mat panel_diff;
+  cv::absdiff(window1(mode_line), view1(mode_line - view_rect.tl()), panel_diff);
+  EXPECT_GT(cv::mean(panel_diff)[0] + cv::mean(panel_diff)[1] + cv::mean(panel_diff)[2], 10.0)
+      << "no HUD panel drawn over the view's edge";
+
+  // Raw delayed video: the screen changes to the frame as it arrived, flagged as such.
+  press("5");
+  std::this_thread::sleep_for(500ms);
+  press("F12");
+  const cv::Mat screen2 = grab("screen2.png");
+  const auto j2 = shot(2);
+  EXPECT_EQ(j2["mode"], "raw delayed");
+  bool banner = false;
+  for (const auto& line : j2["hud"]) banner |= line.get<std::string>().find("RAW DELAYED VIDEO") != std::string::npos;
+  EXPECT_TRUE(banner) << j2["hud"].dump();
+  const cv::Mat view2 = cv::imread((dir / "console" / "view_2.png").string());
+  ASSERT_FALSE(view2.empty());
+  const cv::Mat window2 = screen2(cv::Rect(wx, wy, own1.cols, own1.rows));
+  const double raw_db = psnr(window2(centre_in_window), view2(centre_in_view));
+  EXPECT_GT(raw_db, 30.0) << "the screen shows the delayed frame";
+  std::printf("raw delayed: screen centre against the frame: %.1f dB; mode line against the first screen: %.1f dB\n",
+              raw_db, psnr(window2(mode_line), window1(mode_line)));
+  // The HUD's mode line and the banner strip changed on the screen.
+  EXPECT_LT(psnr(window2(mode_line), window1(mode_line)), 25.0) << "the mode line did not change on the screen";
+  const cv::Rect banner_rect = to_rect(j2["hud_rects"][0]);
+  const cv::Scalar banner_colour = cv::mean(window2(banner_rect));   // BGR
+  EXPECT_GT(banner_colour[2], 120) << "the banner is not red";
+  EXPECT_LT(banner_colour[1], 90) << "the banner is not red";
+
+  press("Escape");
+  EXPECT_EQ(console.wait(60s), 0) << read_file(dir / "console.log");
+  const auto m = nlohmann::json::parse(read_file(dir / "console" / "metrics.json"));
+  ASSERT_TRUE(m.contains("display")) << m.dump();
+  EXPECT_EQ(m["display"]["screenshots"], 2);
+  EXPECT_GT(m["display"]["frames"].get<int>(), 30);
+  EXPECT_GT(m["display"]["motion_to_photon_ms_p50"].get<double>(), 0.0);
+  remote.signal(SIGTERM);
+  EXPECT_EQ(remote.wait(30s), 0) << read_file(dir / "remote.log");
+}
+
+TEST_F(ConsoleWindow, HeadlessWritesTheViewsAsAnMp4) {
+  Child remote(remote_args(), dir / "remote.log");
+  ASSERT_TRUE(wait_for_text(dir / "remote.log", "listening on", 30s)) << read_file(dir / "remote.log");
+  auto ca = console_args(dir / "console");
+  const fs::path video = dir / "views.mp4";
+  ca.insert(ca.end(), {"--duration", "4", "--display-hz", "10", "--video", video.string()});
+  Child console(ca, dir / "console.log");
+  ASSERT_EQ(console.wait(120s), 0) << read_file(dir / "console.log");
+  remote.signal(SIGTERM);
+  EXPECT_EQ(remote.wait(30s), 0) << read_file(dir / "remote.log");
+  const auto m = nlohmann::json::parse(read_file(dir / "console" / "metrics.json"));
+  cv::VideoCapture cap(video.string());
+  ASSERT_TRUE(cap.isOpened()) << video;
+  int frames = 0;
+  cv::Mat f;
+  while (cap.read(f)) {
+    EXPECT_EQ(f.cols, 640);
+    EXPECT_EQ(f.rows, 480);
+    ++frames;
+  }
+  EXPECT_EQ(frames, m["frames"].get<int>()) << "one video frame per view drawn";
+  EXPECT_GT(frames, 5);
+}
+
+}  // namespace

@@ -147,6 +147,10 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
     hud.reason = view.reason;
     hud.forced = forced.has_value();
     hud.raw_delayed = raw;
+    hud.model_version = view.model_version;
+    hud.points = view.points;
+    hud.keyframes = view.keyframes;
+    hud.facets = view.facets;
     hud.view_age_ms = view.frame_captured ? ms(now - *view.frame_captured) : -1;
     hud.display_fps = display_rate.per_second(now);
     hud.render_fps = render_fps;

@@ -21,11 +21,13 @@
 
 namespace pd::console {
 
-// What the window reads from the operator site at each latch (under the site's lock).
+// What the window reads from the operator site at each latch: the pose (never waiting on
+// the site's lock, which a frame's decoding holds), and the site's part of the HUD (link,
+// arm, master, diagnostics), refreshed when the site is free.
 struct Latch {
   geo::Pose desired = geo::Pose::Identity();
   TimePoint sampled{};   // the master sample behind `desired`
-  display::HudState hud;   // the site's part of the HUD (link, model, arm, master, diagnostics)
+  display::HudState hud;
 };
 
 struct ConsoleWindowConfig {

@@ -170,6 +170,10 @@ int main(int argc, char** argv) {
   sim::MockOperatorRig mock(o.rig, scene, clock, start, o.seed, at_rest);
   std::mutex op_mutex;   // the master thread and the view share the site
   site::OperatorSite op(clock, mock.master, **link, mock.teleop, o.rig.home());
+  // The master thread's newest pose, for the window's late latch: its own small lock, so the
+  // latch never waits behind a frame being decoded under the site's.
+  std::mutex pose_mutex;
+  std::pair<geo::Pose, TimePoint> pose_now{o.rig.home(), clock.now()};
   std::thread master_thread([&] {
     TimePoint next = clock.now();
     for (uint64_t k = 1; !g_stop; ++k) {
@@ -180,6 +184,8 @@ int main(int argc, char** argv) {
       std::lock_guard lock(op_mutex);
       op.master_tick();
       if (k % 10 == 0) op.send_command();
+      std::lock_guard pose_lock(pose_mutex);
+      pose_now = {op.desired(), op.last_master_time()};
     }
   });
   // Every way out stops the master thread first (a joinable thread at exit aborts).
@@ -262,12 +268,18 @@ int main(int argc, char** argv) {
       }
       if (!up) ++views_link_lost;
       if (!newest) continue;
+      if (newest->rgb.cols != o.width || newest->rgb.rows != o.height)
+        return std::unexpected(fmt::format("the remote's camera sends {}x{} frames, this console draws {}x{} views: run "
+                                           "pd-console with --size {}x{} (--window-size scales the window)",
+                                           newest->rgb.cols, newest->rgb.rows, o.width, o.height, newest->rgb.cols,
+                                           newest->rgb.rows));
       if (newest->local_capture_time) frame_age_ms.push_back(ms(clock.now() - *newest->local_capture_time));
       if (auto r = (*pipeline)->render(*newest, desired, model.get(), views); !r)
         return std::unexpected("the view: " + r.error());
       if (window) {
         slot.put({0, views.shown_rgb(*newest).clone(), newest->rgb, desired, sampled, newest->local_capture_time,
-                  views.shown, views.reason});
+                  views.shown, views.reason, model ? model->version : 0, model ? model->points.size() : 0,
+                  model ? model->keyframes.size() : 0, model ? model->mesh_triangles.size() : 0});
       }
       if (video_out.isOpened()) {
         cv::Mat bgr;
@@ -316,27 +328,30 @@ int main(int argc, char** argv) {
       g_stop = true;   // the run's --duration is over, or the views failed: close the window
     });
     // What the window reads from the site at each latch.
+    display::HudState site_hud;
+    TimePoint site_hud_time{};
     auto latch = [&] {
       console::Latch l;
+      {
+        std::lock_guard lock(pose_mutex);
+        std::tie(l.desired, l.sampled) = pose_now;
+      }
+      // Text needs no more than 10 refreshes a second, and never waits for the site.
+      const TimePoint now = clock.now();
+      std::unique_lock lock(op_mutex, std::defer_lock);
+      if (now - site_hud_time < std::chrono::milliseconds(100) || !lock.try_lock()) {
+        l.hud = site_hud;
+        return l;
+      }
+      site_hud_time = now;
       const auto s = (*link)->status();
-      const auto model = op.model();
-      const auto rc = op.model_counters();
-      std::lock_guard lock(op_mutex);
-      l.desired = op.desired();
-      l.sampled = op.last_master_time();
-      display::HudState& h = l.hud;
+      display::HudState& h = site_hud;
       h.link_up = op.link_up();
       h.link_state = std::string(link::link_state_name(s.state));
       h.rtt_ms = s.clock ? s.clock->rtt_ns / 1e6 : -1;
-      const double run_s = seconds(clock.now() - start);
+      const double run_s = seconds(now - start);
       h.down_mbit_s = run_s > 0 ? s.counters.bytes_received * 8 / run_s / 1e6 : 0;
       h.link_losses = op.counters().link_losses;
-      if (model) {
-        h.model_version = model->version;
-        h.points = model->points.size();
-        h.keyframes = model->keyframes.size();
-        h.facets = model->mesh_triangles.size();
-      }
       if (const auto& a = op.arm_report()) {
         h.arm_known = true;
         h.arm_lifecycle = a->lifecycle;
@@ -353,7 +368,6 @@ int main(int argc, char** argv) {
           {"master.reconnects", double(mc.reconnects)},    {"operator.commands_sent", double(oc.commands_sent)},
           {"operator.commands_held", double(oc.commands_held)}, {"operator.frames_received", double(oc.frames_received)},
           {"operator.frames_rejected", double(oc.frames_rejected)}, {"operator.stale_frames", double(oc.stale_frames)},
-          {"operator.model_updates", double(rc.updates)},  {"operator.model_refused", double(rc.refused)},
           {"link.received", double(s.counters.received)},  {"link.sent", double(s.counters.sent)},
           {"link.gaps", double(s.counters.gaps)},          {"link.late", double(s.counters.late)},
           {"link.duplicates", double(s.counters.duplicates)}, {"link.malformed", double(s.counters.malformed)},
@@ -361,6 +375,7 @@ int main(int argc, char** argv) {
       };
       if (const auto& r = op.remote_report())
         h.diagnostics.insert(h.diagnostics.end(), r->counters.begin(), r->counters.end());
+      l.hud = site_hud;
       return l;
     };
     wc.out_dir = o.out_dir;

@@ -22,6 +22,10 @@ struct RenderedView {
   std::optional<TimePoint> frame_captured;   // the newest frame's capture, in this site's clock
   predict::Mode mode = predict::Mode::Delayed;
   std::string reason;
+  // The model it was drawn from (the window reads these, not the model: taking the model
+  // waits while an update is being applied).
+  uint64_t model_version = 0;
+  size_t points = 0, keyframes = 0, facets = 0;
 };
 
 class ViewSlot {

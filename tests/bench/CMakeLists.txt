@@ -30,3 +30,6 @@ target_link_libraries(link_bench PRIVATE pd_link_net pd_sim)
 
 add_executable(model_sync_bench model_sync_bench.cpp)
 target_link_libraries(model_sync_bench PRIVATE pd_site)
+
+add_executable(console_window_bench console_window_bench.cpp)
+target_link_libraries(console_window_bench PRIVATE pd_display)

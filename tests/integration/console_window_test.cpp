@@ -2,7 +2,7 @@
 // `import -window root`) shows the predicted view the console rendered offscreen, with the HUD
 // around it naming the mode and the delay; forcing the raw delayed video (key 5, sent with
 // xdotool as a person's key press) changes what the screen shows. Also: headless, --video
-// writes an MP4 a reader can play back.
+// writes an MP4 a reader can play back, and a console of another size than the camera says so.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -217,6 +217,21 @@ TEST_F(ConsoleWindow, HeadlessWritesTheViewsAsAnMp4) {
   }
   EXPECT_EQ(frames, m["frames"].get<int>()) << "one video frame per view drawn";
   EXPECT_GT(frames, 5);
+}
+
+TEST_F(ConsoleWindow, AConsoleDrawingAnotherSizeThanTheCameraSaysSoAndExits1) {
+  Child remote(remote_args(), dir / "remote.log");
+  ASSERT_TRUE(wait_for_text(dir / "remote.log", "listening on", 30s)) << read_file(dir / "remote.log");
+  auto ca = console_args(dir / "console");
+  ca.insert(ca.end(), {"--duration", "20", "--size", "320x240"});
+  Child console(ca, dir / "console.log");
+  EXPECT_EQ(console.wait(60s), 1) << read_file(dir / "console.log");
+  EXPECT_NE(read_file(dir / "console.log").find("sends 640x480 frames, this console draws 320x240 views: run pd-console "
+                                                "with --size 640x480"),
+            std::string::npos)
+      << read_file(dir / "console.log");
+  remote.signal(SIGTERM);
+  EXPECT_EQ(remote.wait(30s), 0) << read_file(dir / "remote.log");
 }
 
 }  // namespace

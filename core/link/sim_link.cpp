@@ -5,7 +5,7 @@
 namespace pd::link {
 
 SimChannel::SimChannel(const Clock& clock, ChannelConfig config, uint64_t seed)
-    : clock_(clock), config_(config), rng_(seed) {}
+    : clock_(clock), config_(config), rng_(seed), model_rng_(seed ^ 0x6d6f64656c5f7374ull) {}
 
 void SimChannel::send(msg::Envelope envelope) {
   const TimePoint now = clock_.now();
@@ -15,16 +15,22 @@ void SimChannel::send(msg::Envelope envelope) {
   std::string bytes = encode(envelope);
   ++counters_.sent;
   counters_.bytes += bytes.size();
+  // The model's updates go as a stream of their own, with their own draws: how many there are
+  // depends on what the mapping thread had finished, which the scheduler decides, and the
+  // video and commands must not: a run's figures for them depend on its seed alone.
+  const bool model = envelope.has_model_update() || envelope.has_model_resync();
+  auto& rng = model ? model_rng_ : rng_;
+  TimePoint& last = model ? last_model_delivery_ : last_delivery_;
   // Draw both numbers for every message so the random stream does not depend on outcomes.
-  const double u_loss = std::uniform_real_distribution<double>(0.0, 1.0)(rng_);
-  const double u_jitter = std::uniform_real_distribution<double>(0.0, 1.0)(rng_);
+  const double u_loss = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+  const double u_jitter = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
   if (u_loss < config_.loss) {
     ++counters_.lost;
     return;
   }
   const auto jitter = std::chrono::duration_cast<Duration>(config_.jitter * u_jitter);
-  const TimePoint at = std::max(now + config_.latency + jitter, last_delivery_);
-  last_delivery_ = at;
+  const TimePoint at = std::max(now + config_.latency + jitter, last);
+  last = at;
   queue_.push_back({at, std::move(bytes)});
 }
 
@@ -32,9 +38,18 @@ std::vector<msg::Envelope> SimChannel::receive() {
   std::vector<msg::Envelope> out;
   errors_.clear();
   const TimePoint now = clock_.now();
-  while (!queue_.empty() && queue_.front().deliver_at <= now) {
-    auto e = decode(queue_.front().bytes);
-    queue_.pop_front();
+  // Each stream is in order; the two interleave by delivery time.
+  std::vector<std::string> due;
+  for (auto it = queue_.begin(); it != queue_.end();) {
+    if (it->deliver_at <= now) {
+      due.push_back(std::move(it->bytes));
+      it = queue_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  for (const auto& bytes : due) {
+    auto e = decode(bytes);
     if (!e) {
       ++counters_.rejected;
       errors_.push_back(e.error());

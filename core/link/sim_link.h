@@ -1,6 +1,7 @@
 #pragma once
 // The simulated network between the sites: serialized envelopes delivered after a delay,
-// with jitter and loss, in order (as over one TCP-like stream). Deterministic per seed.
+// with jitter and loss, in order (as over one TCP-like stream; the model's updates as a
+// second stream beside it). Deterministic per seed.
 #include <cstdint>
 #include <deque>
 #include <expected>
@@ -46,9 +47,9 @@ class SimChannel {
   };
   const Clock& clock_;
   ChannelConfig config_;
-  std::mt19937_64 rng_;
+  std::mt19937_64 rng_, model_rng_;
   std::deque<InFlight> queue_;
-  TimePoint last_delivery_{};
+  TimePoint last_delivery_{}, last_model_delivery_{};
   uint64_t sequence_ = 0;
   ChannelCounters counters_;
   std::vector<std::string> errors_;

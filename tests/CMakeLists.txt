@@ -178,11 +178,11 @@ add_dependencies(two_sites_test pd-sim pd-remote pd-console pd-diag)
 gtest_discover_tests(two_sites_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 # pd-console's window under Xvfb against pd-remote (timing-sensitive as the two-site tests).
 add_executable(console_window_test integration/console_window_test.cpp)
-target_link_libraries(console_window_test PRIVATE GTest::gtest_main pd_opencv_video fmt::fmt nlohmann_json::nlohmann_json)
+target_link_libraries(console_window_test PRIVATE GTest::gtest_main pd_display pd_opencv_video fmt::fmt nlohmann_json::nlohmann_json)
 target_include_directories(console_window_test PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(console_window_test PRIVATE PD_REMOTE="$<TARGET_FILE:pd-remote>"
+target_compile_definitions(console_window_test PRIVATE PD_SIM="$<TARGET_FILE:pd-sim>" PD_REMOTE="$<TARGET_FILE:pd-remote>"
   PD_CONSOLE="$<TARGET_FILE:pd-console>" PD_DIAG="$<TARGET_FILE:pd-diag>")
-add_dependencies(console_window_test pd-remote pd-console pd-diag)
+add_dependencies(console_window_test pd-sim pd-remote pd-console pd-diag)
 gtest_discover_tests(console_window_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 # pd-remote, pd-console and pd-diag keygen: usage errors exit 2 naming the flag.
 add_test(NAME pd_remote_cli_needs_a_key COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-remote>

@@ -44,20 +44,33 @@ void AlignmentTask::abort(TimePoint now) {
 
 double AlignmentTask::elapsed_s(TimePoint now) const { return active_ ? seconds(now - started_) : 0.0; }
 
-std::optional<nlohmann::json> AlignmentTask::update(TimePoint now, const geo::Pose& T_world_shown,
+std::optional<nlohmann::json> AlignmentTask::update(TimePoint now, const geo::Pose& T_world_commanded,
+                                                    const std::optional<geo::Pose>& T_world_camera,
                                                     std::string_view mode) {
   if (active_) {
-    last_ = alignment_residual(targets_[*active_].T_world_camera, T_world_shown);
+    const geo::Pose& target = targets_[*active_].T_world_camera;
+    last_commanded_ = alignment_residual(target, T_world_commanded);
     const double t = seconds(now - started_);
-    const double pos = last_.head<3>().norm(), ang = last_.tail<3>().norm();
-    history_.emplace_back(t, pos, ang);
-    samples_.push_back({t, last_(0), last_(1), last_(2), last_(3), last_(4), last_(5), std::string(mode)});
-    if (pos <= tolerance_.position_m && ang <= tolerance_.angle_rad) {
-      if (!within_since_) within_since_ = now;
-      if (seconds(now - *within_since_) >= tolerance_.hold_s) finished_ = finish(now, true);
+    nlohmann::json sample = {t};
+    for (int i = 0; i < 6; ++i) sample.push_back(last_commanded_(i));
+    if (T_world_camera) {
+      last_ = alignment_residual(target, *T_world_camera);
+      seen_camera_ = true;
+      const double pos = last_.head<3>().norm(), ang = last_.tail<3>().norm();
+      history_.emplace_back(t, pos, ang);
+      for (int i = 0; i < 6; ++i) sample.push_back(last_(i));
+      if (pos <= tolerance_.position_m && ang <= tolerance_.angle_rad) {
+        if (!within_since_) within_since_ = now;
+      } else {
+        within_since_.reset();
+      }
     } else {
+      for (int i = 0; i < 6; ++i) sample.push_back(nullptr);
       within_since_.reset();
     }
+    sample.push_back(std::string(mode));
+    samples_.push_back(std::move(sample));
+    if (within_since_ && seconds(now - *within_since_) >= tolerance_.hold_s) finished_ = finish(now, true);
   }
   return std::exchange(finished_, std::nullopt);
 }
@@ -71,14 +84,23 @@ nlohmann::json AlignmentTask::finish(TimePoint now, bool aligned) {
       // Alignment counts from when the pose first came within tolerance to stay.
       {"time_to_align_s", aligned ? nlohmann::json(seconds(*within_since_ - started_)) : nlohmann::json(nullptr)},
       {"duration_s", seconds(now - started_)},
-      {"final_residual", {{"position_m", last_.head<3>().norm()}, {"angle_deg", last_.tail<3>().norm() * 180 / M_PI}}},
+      {"final_residual", seen_camera_ ? nlohmann::json{{"position_m", last_.head<3>().norm()},
+                                                       {"angle_deg", last_.tail<3>().norm() * 180 / M_PI}}
+                                      : nlohmann::json(nullptr)},
+      {"final_commanded_residual",
+       {{"position_m", last_commanded_.head<3>().norm()}, {"angle_deg", last_commanded_.tail<3>().norm() * 180 / M_PI}}},
       {"tolerance", {{"position_m", tolerance_.position_m}, {"angle_deg", tolerance_.angle_rad * 180 / M_PI},
                      {"hold_s", tolerance_.hold_s}}},
-      {"samples_columns", {"t_s", "dx_m", "dy_m", "dz_m", "rx_rad", "ry_rad", "rz_rad", "mode"}},
+      // Residuals in the target camera's frame: the commanded pose's, then the camera's (null
+      // before the first frame).
+      {"samples_columns", {"t_s", "cmd_dx_m", "cmd_dy_m", "cmd_dz_m", "cmd_rx_rad", "cmd_ry_rad", "cmd_rz_rad", "dx_m",
+                           "dy_m", "dz_m", "rx_rad", "ry_rad", "rz_rad", "mode"}},
       {"samples", std::move(samples_)},
   };
   active_.reset();
   within_since_.reset();
+  last_ = last_commanded_ = Residual::Zero();
+  seen_camera_ = false;
   samples_ = nlohmann::json::array();
   return j;
 }

@@ -1,8 +1,10 @@
 #pragma once
 // The alignment task of the paper's experiment: the operator brings the camera to the pose
 // from which a target letter in the scene lines up with a white outline drawn over the view.
-// A trial runs from its start until the pose has stayed within tolerance for a hold time;
-// the 6-D residual is kept for the whole trial and written as its result.
+// A trial runs from its start until the camera itself (the pose of the newest frame from the
+// remote, not the pose commanded) has stayed within tolerance for a hold time: aligned means
+// the arm got there, as the video confirms. Both 6-D residuals, the commanded pose's and the
+// camera's, are kept for the whole trial and written as its result.
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,17 +49,20 @@ class AlignmentTask {
   // Starts the next letter in turn (abandoning a running trial).
   void start_next(TimePoint now);
   void abort(TimePoint now);
-  // Once per displayed frame, with the pose the view shows and the mode it was drawn in.
-  // Returns a finished trial's result (aligned or aborted), once.
-  std::optional<nlohmann::json> update(TimePoint now, const geo::Pose& T_world_shown, std::string_view mode);
+  // Once per displayed frame, with the pose the operator commands, the camera's pose at the
+  // newest frame (none yet: nullopt) and the mode the view was drawn in. Returns a finished
+  // trial's result (aligned or aborted), once.
+  std::optional<nlohmann::json> update(TimePoint now, const geo::Pose& T_world_commanded,
+                                       const std::optional<geo::Pose>& T_world_camera, std::string_view mode);
 
   const AlignmentTarget* active() const { return active_ ? &targets_[*active_] : nullptr; }
   double elapsed_s(TimePoint now) const;
-  const Residual& last_residual() const { return last_; }
+  const Residual& last_residual() const { return last_; }            // the camera's
+  const Residual& last_commanded_residual() const { return last_commanded_; }
   bool within() const { return within_since_.has_value(); }
   const AlignmentTolerance& tolerance() const { return tolerance_; }
   int trials_started() const { return trial_; }
-  // The residual's history of the running trial: time since its start, |position| m, angle rad.
+  // The camera's residual over the running trial: time since its start, |position| m, angle rad.
   const std::vector<Eigen::Vector3d>& history() const { return history_; }
 
  private:
@@ -69,7 +74,8 @@ class AlignmentTask {
   int trial_ = 0;
   TimePoint started_{};
   std::optional<TimePoint> within_since_;
-  Residual last_ = Residual::Zero();
+  Residual last_ = Residual::Zero(), last_commanded_ = Residual::Zero();
+  bool seen_camera_ = false;   // a frame's pose has come during this trial
   std::vector<Eigen::Vector3d> history_;
   nlohmann::json samples_;
   std::optional<nlohmann::json> finished_;

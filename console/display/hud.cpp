@@ -16,7 +16,9 @@ std::vector<std::string> left_lines(const HudState& s) {
   l.push_back(fmt::format("MODE {}{}", s.raw_delayed ? "RAW DELAYED" : s.mode, s.forced ? " (forced)" : ""));
   if (!s.reason.empty()) l.push_back(s.reason);
   l.push_back(fmt::format("delay (rtt) {}", ms_text(s.rtt_ms)));
-  l.push_back(fmt::format("frame age {}", ms_text(s.view_age_ms)));
+  l.push_back(!s.has_view ? std::string("frame age: no video yet")
+              : s.view_age_ms < 0 ? std::string("frame age n/a (clocks not synced yet)")
+                                  : fmt::format("frame age {}", ms_text(s.view_age_ms)));
   l.push_back(fmt::format("link {}{}", s.link_up ? "up" : "DOWN", s.link_state.empty() ? "" : " (" + s.link_state + ")"));
   l.push_back(fmt::format("down {:.1f} Mbit/s, {} losses", s.down_mbit_s, s.link_losses));
   l.push_back(fmt::format("model v{}: {} pts", s.model_version, s.points));
@@ -64,7 +66,7 @@ std::vector<std::string> hud_warnings(const HudState& s, const HudBounds& bounds
   if (s.arm_known && s.arm_lifecycle == "fault")
     w.push_back("ARM FAULT" + (s.arm_fault.empty() ? std::string() : ": " + s.arm_fault));
   if (!s.link_up) w.push_back("LINK DOWN: the view is the last one received");
-  if (s.view_age_ms < 0) w.push_back("NO VIDEO YET");
+  if (!s.has_view) w.push_back("NO VIDEO YET");
   else if (s.view_age_ms > bounds.max_view_age_ms)
     w.push_back(fmt::format("VIEW IS OLD: {:.0f} ms (bound {:.0f})", s.view_age_ms, bounds.max_view_age_ms));
   if (s.arm_known && !s.arm_powered && s.arm_lifecycle != "fault") w.push_back("ARM HAS NO MOTOR POWER");
@@ -110,7 +112,9 @@ void draw_hud(const HudState& s, const HudBounds& bounds, const HudLayout& layou
     auto column = [&](const char* name, const Rect& r, bool remote) {
       fixed_window(name, r, 0.7f);
       ImGui::SetWindowFontScale(0.85f);
-      ImGui::TextUnformatted(remote ? "REMOTE" : "CONSOLE");
+      if (!remote) ImGui::TextUnformatted("CONSOLE");
+      else if (s.remote_report_age_s < 0) ImGui::TextUnformatted("REMOTE: no report yet");
+      else ImGui::Text("REMOTE (%.1f s old)", s.remote_report_age_s);
       for (const auto& [key, value] : s.diagnostics) {
         const bool from_remote = key.starts_with("arm.") || key.starts_with("camera.") || key.starts_with("remote.");
         if (from_remote == remote) ImGui::Text("%s %.0f", key.c_str(), value);

@@ -17,7 +17,8 @@ struct HudState {
   std::string reason;
   bool forced = false;
   bool raw_delayed = false;       // the operator asked for the delayed video itself
-  double view_age_ms = -1;        // the shown frame's capture to now (< 0: no frame yet)
+  bool has_view = false;          // a frame has arrived
+  double view_age_ms = -1;        // the shown frame's capture to now (< 0: not known until the clocks are synced)
   // Link.
   bool link_up = false;
   std::string link_state;
@@ -51,6 +52,7 @@ struct HudState {
   std::string last_trial;   // the last finished trial, in words
   // The diagnostics window: every counter by name (the console's drivers and link, the remote's).
   std::vector<std::pair<std::string, double>> diagnostics;
+  double remote_report_age_s = -1;   // the remote's counters are this old (< 0: none came)
 };
 
 struct HudBounds {

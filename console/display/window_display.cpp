@@ -64,8 +64,12 @@ std::expected<std::unique_ptr<WindowDisplay>, std::string> WindowDisplay::open(c
   glfwWindowHint(GLFW_RESIZABLE, GLFW_TRUE);
   GLFWmonitor* monitor = config.fullscreen ? glfwGetPrimaryMonitor() : nullptr;
   int w = config.width, h = config.height;
-  if (monitor) {
-    const GLFWvidmode* mode = glfwGetVideoMode(monitor);
+  if (config.fullscreen) {
+    const GLFWvidmode* mode = monitor ? glfwGetVideoMode(monitor) : nullptr;
+    if (!mode) {
+      glfwTerminate();
+      return std::unexpected(fmt::format("--fullscreen: no monitor to fill ({})", g_glfw_error));
+    }
     w = mode->width, h = mode->height;
   }
   d->window_ = glfwCreateWindow(w, h, config.title.c_str(), monitor, nullptr);
@@ -98,22 +102,21 @@ std::expected<std::unique_ptr<WindowDisplay>, std::string> WindowDisplay::open(c
 
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
+  d->imgui_ = true;
   ImGui::GetIO().IniFilename = nullptr;   // the layout is fixed: nothing to remember between runs
   ImGui::StyleColorsDark();
-  if (!ImGui_ImplGlfw_InitForOpenGL(d->window_, true) || !ImGui_ImplOpenGL3_Init("#version 300 es"))
-    return std::unexpected("the HUD (Dear ImGui) could not start on this context");
-  d->imgui_ = true;
+  d->imgui_glfw_ = ImGui_ImplGlfw_InitForOpenGL(d->window_, true);
+  d->imgui_gl_ = d->imgui_glfw_ && ImGui_ImplOpenGL3_Init("#version 300 es");
+  if (!d->imgui_gl_) return std::unexpected("the HUD (Dear ImGui) could not start on this context");
   if (auto e = render::check_gl("opening the window"); !e) return std::unexpected(e.error());
   return d;
 }
 
 WindowDisplay::~WindowDisplay() {
   if (window_) glfwMakeContextCurrent(window_);
-  if (imgui_) {
-    ImGui_ImplOpenGL3_Shutdown();
-    ImGui_ImplGlfw_Shutdown();
-    ImGui::DestroyContext();
-  }
+  if (imgui_gl_) ImGui_ImplOpenGL3_Shutdown();
+  if (imgui_glfw_) ImGui_ImplGlfw_Shutdown();
+  if (imgui_) ImGui::DestroyContext();
   if (window_) {
     if (texture_) glDeleteTextures(1, &texture_);
     if (vao_) glDeleteVertexArrays(1, &vao_);
@@ -124,6 +127,15 @@ WindowDisplay::~WindowDisplay() {
 }
 
 bool WindowDisplay::should_close() const { return glfwWindowShouldClose(window_); }
+
+void WindowDisplay::make_current() { glfwMakeContextCurrent(window_); }
+
+double WindowDisplay::monitor_refresh_hz() const {
+  GLFWmonitor* m = glfwGetWindowMonitor(window_);
+  if (!m) m = glfwGetPrimaryMonitor();
+  const GLFWvidmode* mode = m ? glfwGetVideoMode(m) : nullptr;
+  return mode && mode->refreshRate > 0 ? mode->refreshRate : 60.0;
+}
 
 std::vector<int> WindowDisplay::poll_keys() {
   glfwPollEvents();

@@ -37,6 +37,9 @@ class WindowDisplay {
   WindowDisplay& operator=(const WindowDisplay&) = delete;
 
   bool should_close() const;
+  // The window's GL context on this thread (a program that also renders offscreen on the
+  // same thread switches back before drawing here).
+  void make_current();
   // Processes the window's events; returns the GLFW keys pressed since the last call.
   std::vector<int> poll_keys();
   // Uploads the view to show (RGB, the view's size, top row first).
@@ -50,6 +53,9 @@ class WindowDisplay {
   // Draws the view through H (shown view pixel -> uploaded view pixel), then the HUD; reads
   // the window's pixels back when asked (RGB, top row first); swaps and waits for the frame.
   std::expected<SwapTimes, std::string> present(const Eigen::Matrix3d& H, cv::Mat* readback);
+  // The refresh rate of the monitor the window is on (the primary's when windowed); 60 when
+  // the monitor reports none.
+  double monitor_refresh_hz() const;
   int framebuffer_width() const { return fb_w_; }
   int framebuffer_height() const { return fb_h_; }
   const std::string& renderer() const { return renderer_; }
@@ -63,7 +69,7 @@ class WindowDisplay {
   int tex_w_ = 0, tex_h_ = 0;
   int fb_w_ = 0, fb_h_ = 0, win_w_ = 0, win_h_ = 0;
   float view_x_ = 0, view_y_ = 0, view_scale_ = 1;
-  bool imgui_ = false;
+  bool imgui_ = false, imgui_glfw_ = false, imgui_gl_ = false;   // what started, so shut down
   std::vector<int> keys_;
   std::string renderer_;
   static void key_callback(GLFWwindow* w, int key, int scancode, int action, int mods);

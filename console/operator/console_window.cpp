@@ -26,8 +26,8 @@ double ms(Duration d) { return std::chrono::duration<double, std::milli>(d).coun
 // Events in the last second, for the HUD's rates.
 struct Rate {
   std::deque<TimePoint> times;
+  void event(TimePoint now) { times.push_back(now); }
   double per_second(TimePoint now) {
-    times.push_back(now);
     while (!times.empty() && now - times.front() > std::chrono::seconds(1)) times.pop_front();
     return double(times.size());
   }
@@ -60,14 +60,23 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
   bool show_hud = true, show_diag = false, clutch = false, raw = false;
   std::optional<predict::Mode> forced;
   cv::VideoWriter recording;
+  cv::Size recording_size;
+  std::string notice;   // a line for the HUD: what the console could not do, for a few seconds
+  TimePoint notice_until{};
   uint64_t uploaded_serial = 0;
   bool uploaded_raw = false;
   std::vector<std::vector<Eigen::Vector2d>> outline;   // the running trial's, in view pixels
   int outline_trial = -1;
   std::string last_trial;
   Rate display_rate, view_rate;
-  double render_fps = 0, last_mtp = -1, last_rtp = -1;
-  const Duration period = from_seconds(1.0 / config.display_hz);
+  double last_mtp = -1, last_rtp = -1;
+  uint64_t button2_seen = 0;
+  bool button2_known = false;
+  // The display's rate: the monitor's refresh unless given (Xvfb's swap waits for none, so
+  // the loop paces itself either way).
+  const double display_hz = config.display_hz > 0 ? config.display_hz : w.monitor_refresh_hz();
+  fig.display_hz = display_hz;
+  const Duration period = from_seconds(1.0 / display_hz);
   TimePoint next = start;
   // A finished (or abandoned) trial's result file and its line in the HUD.
   auto record_trial = [&](const nlohmann::json& done) -> std::expected<void, std::string> {
@@ -114,9 +123,13 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
             recording.release();
           } else {
             const fs::path p = out / fmt::format("recording_{}.mp4", ++fig.recordings);
-            recording.open(p.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), config.display_hz,
+            recording.open(p.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), display_hz,
                            cv::Size(w.framebuffer_width(), w.framebuffer_height()));
-            if (!recording.isOpened()) last_trial = fmt::format("could not record to {}", p.string());
+            recording_size = cv::Size(w.framebuffer_width(), w.framebuffer_height());
+            if (!recording.isOpened()) {
+              notice = fmt::format("could not record to {}", p.string());
+              notice_until = now + std::chrono::seconds(5);
+            }
           }
           break;
         case ConsoleAction::ToggleHud: show_hud = !show_hud; break;
@@ -130,12 +143,16 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
     const RenderedView view = src.views.get();
     if (view.serial != 0 && (view.serial != uploaded_serial || raw != uploaded_raw)) {
       if (auto r = w.set_view(raw ? view.delayed : view.shown); !r) return std::unexpected(r.error());
-      if (view.serial != uploaded_serial) render_fps = view_rate.per_second(clock_now());
+      if (view.serial != uploaded_serial) view_rate.event(clock_now());
       uploaded_serial = view.serial;
       uploaded_raw = raw;
     }
     // The late latch: the pose the operator commands now, as close to the swap as the loop allows.
     Latch l = src.latch();
+    // The master's second button: the next trial, once per press.
+    if (button2_known && l.button2_presses > button2_seen && !task.empty()) task.start_next(clock_now());
+    button2_seen = l.button2_presses;
+    button2_known = true;
     const Eigen::Matrix3d H = raw || view.serial == 0
                                   ? Eigen::Matrix3d::Identity()
                                   : display::timewarp_homography(config.camera, view.T_world_rendered, l.desired,
@@ -151,14 +168,16 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
     hud.points = view.points;
     hud.keyframes = view.keyframes;
     hud.facets = view.facets;
+    hud.has_view = view.serial != 0;
     hud.view_age_ms = view.frame_captured ? ms(now - *view.frame_captured) : -1;
+    display_rate.event(now);
     hud.display_fps = display_rate.per_second(now);
-    hud.render_fps = render_fps;
+    hud.render_fps = view_rate.per_second(now);
     hud.motion_to_photon_ms = last_mtp;
     hud.render_to_photon_ms = last_rtp;
     hud.recording = recording.isOpened();
     hud.console_clutch = clutch;
-    hud.last_trial = last_trial;
+    hud.last_trial = now < notice_until ? notice : last_trial;
     if (const auto* target = task.active()) {
       hud.trial_active = true;
       hud.trial_letter = target->letter;
@@ -197,6 +216,12 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
       last_rtp = ms(swap->after_swap - view.pose_sampled);
       fig.render_to_photon_ms.push_back(last_rtp);
     }
+    if (recording.isOpened() && window_rgb.size() != recording_size) {
+      // The window was resized: a recording keeps one frame size, so this one ends here.
+      recording.release();
+      notice = "recording stopped: the window was resized (R records again)";
+      notice_until = swap->after_swap + std::chrono::seconds(5);
+    }
     if (recording.isOpened() && !window_rgb.empty()) {
       cv::Mat bgr;
       cv::cvtColor(window_rgb, bgr, cv::COLOR_RGB2BGR);
@@ -223,12 +248,14 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
       fmt::print(stderr, "pd-console: screenshot {} ({})\n", (out / fmt::format("screenshot_{}.png", n)).string(),
                  raw ? "raw delayed" : hud.mode);
     }
-    if (auto done = task.update(clock_now(), l.desired, raw ? "raw delayed" : hud.mode))
+    const std::optional<geo::Pose> camera_pose =
+        view.serial != 0 ? std::optional(view.T_world_frame) : std::nullopt;
+    if (auto done = task.update(clock_now(), l.desired, camera_pose, raw ? "raw delayed" : hud.mode))
       if (auto r = record_trial(*done); !r) return std::unexpected(r.error());
   }
   // A trial still running at the end is kept, as not aligned.
   task.abort(clock_now());
-  if (auto done = task.update(clock_now(), geo::Pose::Identity(), "")) {
+  if (auto done = task.update(clock_now(), geo::Pose::Identity(), std::nullopt, "")) {
     if (auto r = record_trial(*done); !r) return std::unexpected(r.error());
   }
   fig.seconds = seconds(clock_now() - start);

@@ -28,11 +28,12 @@ struct Latch {
   geo::Pose desired = geo::Pose::Identity();
   TimePoint sampled{};   // the master sample behind `desired`
   display::HudState hud;
+  uint64_t button2_presses = 0;   // the master's second button starts the next trial
 };
 
 struct ConsoleWindowConfig {
   display::WindowConfig window;
-  double display_hz = 60;          // the loop's rate where the swap does not wait for a refresh
+  double display_hz = 0;           // the loop's rate; 0: the monitor's refresh rate (60 where it reports none)
   std::string out_dir;             // screenshots, recordings, trial results
   geo::CameraIntrinsics camera;    // the view's
   double plane_depth = 0.5;        // m: the late latch re-projects through this plane
@@ -48,6 +49,7 @@ struct ConsoleWindowSources {
 };
 
 struct WindowFigures {
+  double display_hz = 0;   // the rate the loop paced itself to
   uint64_t frames = 0;
   double seconds = 0;
   std::vector<double> motion_to_photon_ms, render_to_photon_ms, draw_ms;

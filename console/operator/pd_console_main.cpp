@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   double connect_timeout = 30;
   bool help = false, score_all = false, at_rest = false;
   console::ConsoleWindowConfig wc;
-  bool window = false;
+  bool window = false, headless = false;
   std::string video;
   wc.window.width = wc.window.height = 0;   // not given: the view's size
   o.duration_s = -1;   // not given: 10 s, or with --window until the window is closed
@@ -75,8 +75,9 @@ int main(int argc, char** argv) {
       cli::switch_flag("fullscreen", "the window full-screen on the primary monitor", wc.window.fullscreen),
       cli::size_flag("window-size", "the window's size WxH (default: the view's)", wc.window.width, wc.window.height, 64,
                      8192),
-      cli::number_flag("window-hz", "the window's refresh rate where the display sets none, e.g. Xvfb (default 60)",
-                       wc.display_hz, 1, 500),
+      cli::number_flag("window-hz", "the window's frames a second (default: the monitor's refresh rate; Xvfb reports "
+                       "60)", wc.display_hz, 1, 500),
+      cli::switch_flag("headless", "no window: write the views (OUT/frames, --video MP4); the default", headless),
       cli::number_flag("max-view-age", "ms: an older view is flagged in the HUD's banner (default 1000)",
                        wc.bounds.max_view_age_ms, 1, 1e6),
       cli::switch_flag("trial", "start the alignment task's first trial at once (T starts the next)", wc.start_trial),
@@ -99,6 +100,10 @@ int main(int argc, char** argv) {
     return 0;
   }
   const bool size_given = wc.window.width > 0;
+  if (window && headless) {
+    fmt::print(stderr, "pd-console: --headless: not with --window\n");
+    return 2;
+  }
   if (!window && (wc.window.fullscreen || wc.start_trial || size_given)) {
     fmt::print(stderr, "pd-console: --{}: only with --window\n",
                wc.window.fullscreen ? "fullscreen" : wc.start_trial ? "trial" : "window-size");
@@ -277,7 +282,8 @@ int main(int argc, char** argv) {
       if (auto r = (*pipeline)->render(*newest, desired, model.get(), views); !r)
         return std::unexpected("the view: " + r.error());
       if (window) {
-        slot.put({0, views.shown_rgb(*newest).clone(), newest->rgb, desired, sampled, newest->local_capture_time,
+        slot.put({0, views.shown_rgb(*newest).clone(), newest->rgb, desired, newest->T_world_camera, sampled,
+                  newest->local_capture_time,
                   views.shown, views.reason, model ? model->version : 0, model ? model->points.size() : 0,
                   model ? model->keyframes.size() : 0, model ? model->mesh_triangles.size() : 0});
       }
@@ -330,6 +336,7 @@ int main(int argc, char** argv) {
     // What the window reads from the site at each latch.
     display::HudState site_hud;
     TimePoint site_hud_time{};
+    uint64_t button2_presses = 0;
     auto latch = [&] {
       console::Latch l;
       {
@@ -341,6 +348,7 @@ int main(int argc, char** argv) {
       std::unique_lock lock(op_mutex, std::defer_lock);
       if (now - site_hud_time < std::chrono::milliseconds(100) || !lock.try_lock()) {
         l.hud = site_hud;
+        l.button2_presses = button2_presses;
         return l;
       }
       site_hud_time = now;
@@ -360,6 +368,7 @@ int main(int argc, char** argv) {
       }
       h.master_clutch = op.clutched();
       h.buttons = op.master_buttons();
+      button2_presses = op.button2_presses();
       const auto mc = mock.master.counters();
       const auto& oc = op.counters();
       h.diagnostics = {
@@ -373,9 +382,14 @@ int main(int argc, char** argv) {
           {"link.duplicates", double(s.counters.duplicates)}, {"link.malformed", double(s.counters.malformed)},
           {"link.dropped_video", double(s.counters.dropped_video)}, {"link.disconnects", double(s.counters.disconnects)},
       };
-      if (const auto& r = op.remote_report())
+      h.diagnostics.emplace_back("operator.bad_remote_counters", double(oc.bad_remote_counters));
+      h.remote_report_age_s = -1;
+      if (const auto& r = op.remote_report()) {
         h.diagnostics.insert(h.diagnostics.end(), r->counters.begin(), r->counters.end());
+        h.remote_report_age_s = seconds(now - r->received);
+      }
       l.hud = site_hud;
+      l.button2_presses = button2_presses;
       return l;
     };
     wc.out_dir = o.out_dir;
@@ -470,6 +484,7 @@ int main(int argc, char** argv) {
     };
     metrics["display"] = {
         {"window", true},
+        {"display_hz", shown->display_hz},
         {"renderer", shown->renderer},
         {"width", shown->width},
         {"height", shown->height},

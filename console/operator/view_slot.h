@@ -18,6 +18,7 @@ struct RenderedView {
   cv::Mat shown;                   // the chosen mode's image, for T_world_rendered
   cv::Mat delayed;                 // the newest frame as it arrived (raw delayed video)
   geo::Pose T_world_rendered = geo::Pose::Identity();
+  geo::Pose T_world_frame = geo::Pose::Identity();   // the camera's at the newest frame's capture
   TimePoint pose_sampled{};        // when the master sample behind that pose was read
   std::optional<TimePoint> frame_captured;   // the newest frame's capture, in this site's clock
   predict::Mode mode = predict::Mode::Delayed;

@@ -6,8 +6,13 @@
 #include <filesystem>
 
 #include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "console/common/cli.h"
+#include "console/display/console_keys.h"
+#include "console/display/hud.h"
+#include "console/display/window_display.h"
 #include "console/sim/metrics_writer.h"
 #include "console/sim/rig_config.h"
 #include "console/sim/rig_sim.h"
@@ -15,7 +20,7 @@
 int main(int argc, char** argv) {
   using namespace pd;
   sim::SimOptions o;
-  bool help = false, print_config = false;
+  bool help = false, print_config = false, window = false;
   const std::vector<cli::Flag> flags = {
       cli::number_flag("duration", "simulated seconds of the standard motion (default 10)", o.duration_s, 0.1, 3600),
       cli::number_flag("delay", "round-trip link delay in seconds (default 0.3)", o.delay_s, 0.0, 10.0),
@@ -37,6 +42,8 @@ int main(int argc, char** argv) {
       cli::switch_flag("save-frames", "write every displayed frame: truth | delayed | plane over structure | model | shown",
                        o.save_frames),
       cli::switch_flag("can-log", "log every frame on the simulated CAN bus to OUT/can.log (candump -L format)", o.can_log),
+      cli::switch_flag("window", "show each view in a window as it is drawn, in simulated time (Esc or closing it "
+                       "ends the run; 5 toggles the raw delayed video, H the HUD, F12 writes OUT/window_N.png)", window),
       cli::switch_flag("help", "this text", help),
   };
   if (auto r = cli::parse(argc, argv, flags); !r) {
@@ -68,7 +75,78 @@ int main(int argc, char** argv) {
       fmt::print(stderr, "pd-sim: {}% of {:.1f} s simulated\n", last_decile * 10, o.duration_s);
     }
   };
-  auto result = sim::run_simulation(o, progress);
+  // The window, when asked for: what the simulated operator sees, frame by frame.
+  std::unique_ptr<display::WindowDisplay> win;
+  if (window) {
+    auto w = display::WindowDisplay::open({o.width, o.height, false, false, "pd-sim"});
+    if (!w) {
+      fmt::print(stderr, "pd-sim: --window: {} (run without --window to only write the figures)\n", w.error());
+      return 1;
+    }
+    win = std::move(*w);
+  }
+  bool raw = false, show_hud = true;
+  int window_shots = 0;
+  std::string window_error;
+  auto show = [&](const sim::SimView& v) {
+    win->make_current();
+    bool shot = false;
+    for (int key : win->poll_keys()) {
+      const auto a = display::action_for_key(key);
+      if (a == display::ConsoleAction::Quit) return false;
+      if (a == display::ConsoleAction::ModeRawDelayed) raw = !raw;
+      if (a == display::ConsoleAction::ToggleHud) show_hud = !show_hud;
+      if (a == display::ConsoleAction::Screenshot) shot = true;
+    }
+    if (auto r = win->set_view(raw ? v.newest.rgb : v.views.shown_rgb(v.newest)); !r) {
+      window_error = r.error();
+      return false;
+    }
+    win->begin_frame();
+    display::HudState h;
+    h.mode = std::string(predict::mode_name(v.views.shown));
+    h.reason = v.views.reason;
+    h.forced = o.forced_mode.has_value();
+    h.raw_delayed = raw;
+    h.view_age_ms = v.frame_age_ms;
+    h.link_up = true;
+    h.link_state = fmt::format("simulated, t = {:.2f} s", v.sim_time_s);
+    h.rtt_ms = o.delay_s * 1000;
+    if (v.model) {
+      h.model_version = v.model->version;
+      h.points = v.model->points.size();
+      h.keyframes = v.model->keyframes.size();
+      h.facets = v.model->mesh_triangles.size();
+    }
+    if (v.arm) {
+      h.arm_known = true;
+      h.arm_lifecycle = v.arm->lifecycle;
+      h.arm_fault = v.arm->fault;
+      h.arm_powered = v.arm->powered;
+    }
+    h.master_clutch = v.clutched;
+    h.buttons = v.buttons;
+    const float vs = win->view_scale();
+    display::draw_hud(h, {}, display::hud_layout(win->view_x(), win->view_y(), o.width * vs, o.height * vs), show_hud,
+                      false);
+    cv::Mat back;
+    if (auto r = win->present(Eigen::Matrix3d::Identity(), shot ? &back : nullptr); !r) {
+      window_error = r.error();
+      return false;
+    }
+    if (shot && !back.empty()) {
+      cv::Mat bgr;
+      cv::cvtColor(back, bgr, cv::COLOR_RGB2BGR);
+      const auto p = std::filesystem::path(o.out_dir) / fmt::format("window_{}.png", ++window_shots);
+      if (!cv::imwrite(p.string(), bgr)) fmt::print(stderr, "pd-sim: {}: could not write\n", p.string());
+    }
+    return !win->should_close();
+  };
+  auto result = sim::run_simulation(o, progress, win ? sim::ViewObserver(show) : sim::ViewObserver());
+  if (!window_error.empty()) {
+    fmt::print(stderr, "pd-sim: the window: {}\n", window_error);
+    return 1;
+  }
   if (tty) fmt::print(stderr, "\n");
   if (!result) {
     fmt::print(stderr, "pd-sim: {}\n", result.error());

@@ -42,7 +42,8 @@ double ms_since(std::chrono::steady_clock::time_point t) {
 
 }  // namespace
 
-std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const Progress& progress) {
+std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const Progress& progress,
+                                                     const ViewObserver& observer) {
   console::reuse_large_buffers();
   // The output folder first: a failed or shorter run must not leave an earlier run's
   // figures or frames looking current.
@@ -188,6 +189,13 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
       if (!cv::imwrite(path, preview_sheet(truth, *newest, views)))
         return std::unexpected(fmt::format("{}: could not write the PNG", path));
       result.saved_frames.push_back(path);
+    }
+    if (observer) {
+      const bool go_on = observer({views, *newest, scene_model.get(), seconds(clock.now() - t0),
+                                   std::chrono::duration<double, std::milli>(clock.now() - newest->capture_time).count(),
+                                   op.clutched(), op.master_buttons(), op.arm_report()});
+      if (auto r = (*gl)->make_current(); !r) return std::unexpected("the simulation's renderer: " + r.error());
+      if (!go_on) break;
     }
   }
   remote.stop();

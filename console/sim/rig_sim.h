@@ -12,6 +12,8 @@
 
 #include "console/sim/rig_config.h"
 #include "core/predict/predictor.h"
+#include "core/predict/view_pipeline.h"
+#include "core/site/operator_site.h"
 
 namespace pd::sim {
 
@@ -72,6 +74,22 @@ struct SimResult {
 
 using Progress = std::function<void(double fraction)>;
 
-std::expected<SimResult, std::string> run_simulation(const SimOptions& options, const Progress& progress = {});
+// Each displayed frame, as it was drawn and scored (pd-sim --window shows it); the GL context
+// the simulation renders with is current again when the observer returns. Returning false
+// ends the run there (the window was closed), with the figures so far.
+struct SimView {
+  const predict::Views& views;
+  const predict::ReceivedFrame& newest;
+  const predict::SceneModel* model;   // null: none yet
+  double sim_time_s;
+  double frame_age_ms;                // the newest frame's capture to now, simulated time
+  bool clutched;                      // the operator site's master state
+  uint32_t buttons;
+  const std::optional<site::ArmReport>& arm;   // what the remote last said about the arm
+};
+using ViewObserver = std::function<bool(const SimView&)>;
+
+std::expected<SimResult, std::string> run_simulation(const SimOptions& options, const Progress& progress = {},
+                                                     const ViewObserver& observer = {});
 
 }  // namespace pd::sim

@@ -45,6 +45,7 @@ void OperatorSite::master_tick() {
     // Until the master is homed its angles mean nothing, and a faulted encoder's counts
     // neither: keep it clutched.
     clutched_ = m.clutch || !m.homed || m.in_inkwell || m.device_fault || console_clutch_;
+    if (m.button2 && !(buttons_ & 2)) ++button2_presses_;
     buttons_ = m.buttons;
     if (m.control == drivers::MasterControl::position) {
       teleop_.update(geo::Pose(m.stylus), clutched_);
@@ -107,8 +108,17 @@ void OperatorSite::receive() {
     if (e.has_remote_status()) {
       RemoteReport r;
       r.received = clock_.now();
-      for (const auto& c : e.remote_status().counters()) r.counters.emplace_back(c.name(), c.value());
-      r.last_error = e.remote_status().last_error();
+      for (const auto& c : e.remote_status().counters()) {
+        const std::string& n = c.name();
+        const bool ours = n.starts_with("arm.") || n.starts_with("camera.") || n.starts_with("remote.");
+        if (!ours || n.size() > RemoteReport::kMaxName || !std::isfinite(c.value()) ||
+            r.counters.size() >= RemoteReport::kMaxCounters) {
+          ++counters_.bad_remote_counters;
+          continue;
+        }
+        r.counters.emplace_back(n, c.value());
+      }
+      r.last_error = e.remote_status().last_error().substr(0, 512);
       remote_report_ = std::move(r);
       continue;
     }

@@ -30,6 +30,7 @@ struct OperatorCounters {
   uint64_t model_updates = 0;
   uint64_t model_refused = 0;     // a gap or a malformed update
   uint64_t model_resyncs = 0;     // snapshots asked for
+  uint64_t bad_remote_counters = 0;   // in RemoteStatus: a foreign or over-long name, not finite, or over the cap
 };
 
 // What the remote last said about the arm, as the console's HUD shows it.
@@ -40,8 +41,11 @@ struct ArmReport {
   bool powered = false;
 };
 
-// The remote's counters by name (its drivers and site), for the diagnostics window.
+// The remote's counters by name (its drivers and site), for the diagnostics window. Only
+// names of the remote's own ("arm.", "camera.", "remote.") are kept, so a remote cannot pass
+// its figures off as the console's, and at most kMaxCounters of them.
 struct RemoteReport {
+  static constexpr size_t kMaxCounters = 256, kMaxName = 64;
   TimePoint received{};
   std::vector<std::pair<std::string, double>> counters;
   std::string last_error;
@@ -71,6 +75,9 @@ class OperatorSite {
   void set_console_clutch(bool on) { console_clutch_ = on; }
   bool console_clutch() const { return console_clutch_; }
   uint32_t master_buttons() const { return buttons_; }   // bit k: button k+1 held
+  // Presses of the master's second button (the first is the clutch), counted so that a
+  // reader polling now and then misses none: the console starts the next trial on each.
+  uint64_t button2_presses() const { return button2_presses_; }
   const std::optional<ArmReport>& arm_report() const { return arm_report_; }
   const std::optional<RemoteReport>& remote_report() const { return remote_report_; }
   const std::optional<predict::ReceivedFrame>& newest_frame() const { return newest_; }
@@ -99,6 +106,7 @@ class OperatorSite {
   teleop::TeleopMapping teleop_;
   bool clutched_ = true;
   uint32_t buttons_ = 0;
+  uint64_t button2_presses_ = 0;
   bool console_clutch_ = false;
   std::optional<ArmReport> arm_report_;
   std::optional<RemoteReport> remote_report_;

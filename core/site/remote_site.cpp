@@ -210,9 +210,11 @@ void RemoteSite::send_status() {
   add("arm.held_off_commands", a.held_off_commands);
   add("arm.rejected_commands", a.rejected_commands);
   drivers::CameraCounters c;
+  RemoteCounters cam;
   {
     std::lock_guard lock(camera_counters_mutex_);
     c = camera_counters_;
+    cam = camera_side_;
   }
   add("camera.frames", c.frames);
   add("camera.dropped", c.dropped);
@@ -223,12 +225,13 @@ void RemoteSite::send_status() {
   add("remote.stale_commands", r.stale_commands);
   add("remote.rejected_commands", r.rejected_commands);
   add("remote.ik_failures", r.ik_failures);
-  add("remote.frames_sent", r.frames_sent);
-  add("remote.camera_errors", r.camera_errors);
+  add("remote.frames_sent", cam.frames_sent);
+  add("remote.camera_errors", cam.camera_errors);
+  add("remote.encode_errors", cam.encode_errors);
   add("remote.arm_errors", r.arm_errors);
   add("remote.peer_holds", r.peer_holds);
   add("remote.commands_awaiting_operator", r.commands_awaiting_operator);
-  add("remote.model_updates", r.model_updates);
+  add("remote.model_updates", cam.model_updates);
   add("remote.model_resyncs", r.model_resyncs);
   st->set_last_error(last_error());
   link_.send(std::move(e));
@@ -255,6 +258,11 @@ void RemoteSite::camera_tick() {
   {
     std::lock_guard lock(camera_counters_mutex_);
     camera_counters_ = camera_.counters();
+    camera_side_.frames_sent = counters_.frames_sent;
+    camera_side_.camera_errors = counters_.camera_errors;
+    camera_side_.encode_errors = counters_.encode_errors;
+    camera_side_.model_updates = counters_.model_updates;
+    camera_side_.model_snapshots = counters_.model_snapshots;
   }
   if (!f) {
     ++counters_.camera_errors;

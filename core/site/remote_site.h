@@ -101,8 +101,11 @@ class RemoteSite {
   std::vector<double> q_measured_;   // the last cycle's joints
   uint64_t operator_session_ = 0;
   TimePoint next_arm_state_{}, next_status_{};
-  mutable std::mutex camera_counters_mutex_;   // the camera thread's counters, sent by the control thread
+  // The camera thread's counters (the camera's, and the site's it keeps), copied for the
+  // control thread, which sends them.
+  mutable std::mutex camera_counters_mutex_;
   drivers::CameraCounters camera_counters_;
+  RemoteCounters camera_side_;   // only the camera thread's fields are meaningful
   RemoteCounters counters_;
   void set_error(std::string e);
   mutable std::mutex error_mutex_;   // both threads report errors

@@ -13,6 +13,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "console/display/timewarp.h"
+#include "console/display/window_display.h"
 #include "tests/support/child_process.h"
 
 namespace {
@@ -65,20 +67,37 @@ class ConsoleWindow : public ::testing::Test {
     return {PD_CONSOLE, "--key", (dir / "console.key").string(), "--server-key", (dir / "remote.pub").string(),
             "--connect", fmt::format("tcp://127.0.0.1:{}", port), "--add-delay", "0.15", "--out", out.string()};
   }
+  // A display of our own (a number from the pid, so parallel runs do not meet); empty on failure.
+  std::string start_xvfb() {
+    const bool tools = run("command -v Xvfb && command -v xdotool && command -v import").first;
+    EXPECT_TRUE(tools) << "Xvfb, xdotool and ImageMagick's import are needed (scripts/setup.sh deps installs them)";
+    if (!tools) return "";
+    const int number = 100 + ::getpid() % 400;
+    const std::string display = fmt::format(":{}", number);
+    xvfb = std::make_unique<Child>(
+        std::vector<std::string>{"/usr/bin/Xvfb", display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"},
+        dir / "xvfb.log");
+    const fs::path socket = fmt::format("/tmp/.X11-unix/X{}", number);
+    for (int i = 0; i < 200 && !fs::exists(socket); ++i) std::this_thread::sleep_for(50ms);
+    EXPECT_TRUE(fs::exists(socket)) << read_file(dir / "xvfb.log");
+    return fs::exists(socket) ? display : "";
+  }
+  // The first window whose name has `name`, on `display`.
+  std::string find_window(const std::string& display, const std::string& name) {
+    const auto [found, text] = run(fmt::format("DISPLAY={} xdotool search --sync --name {} | head -1", display, name));
+    return found ? text.substr(0, text.find('\n')) : "";
+  }
+  bool press(const std::string& display, const std::string& window, const std::string& key) {
+    return run(fmt::format("DISPLAY={} xdotool windowfocus --sync {} key {}", display, window, key)).first;
+  }
   fs::path dir;
   int port = 0;
+  std::unique_ptr<Child> xvfb;
 };
 
 TEST_F(ConsoleWindow, TheScreenShowsThePredictedViewAndTheHud) {
-  ASSERT_TRUE(run("command -v Xvfb && command -v xdotool && command -v import").first)
-      << "Xvfb, xdotool and ImageMagick's import are needed (scripts/setup.sh deps installs them)";
-  // A display of our own: a number from the pid, so parallel runs do not meet.
-  const int display_number = 100 + ::getpid() % 400;
-  const std::string display = fmt::format(":{}", display_number);
-  Child xvfb({"/usr/bin/Xvfb", display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"}, dir / "xvfb.log");
-  const fs::path socket = fmt::format("/tmp/.X11-unix/X{}", display_number);
-  for (int i = 0; i < 200 && !fs::exists(socket); ++i) std::this_thread::sleep_for(50ms);
-  ASSERT_TRUE(fs::exists(socket)) << read_file(dir / "xvfb.log");
+  const std::string display = start_xvfb();
+  ASSERT_FALSE(display.empty());
   const std::string env_display = "DISPLAY=" + display;
 
   Child remote(remote_args(), dir / "remote.log");
@@ -92,19 +111,18 @@ TEST_F(ConsoleWindow, TheScreenShowsThePredictedViewAndTheHud) {
   std::this_thread::sleep_for(3s);   // a few views, the model's first updates
 
   const std::string xdo = fmt::format("DISPLAY={} xdotool", display);
-  const auto [found, wid_text] = run(xdo + " search --sync --name pd-console | head -1");
-  ASSERT_TRUE(found && !wid_text.empty()) << "no pd-console window on " << display;
-  const std::string wid = wid_text.substr(0, wid_text.find('\n'));
+  const std::string wid = find_window(display, "pd-console");
+  ASSERT_FALSE(wid.empty()) << "no pd-console window on " << display;
   const auto [geo_ok, geometry] = run(fmt::format("{} getwindowgeometry --shell {}", xdo, wid));
   ASSERT_TRUE(geo_ok) << geometry;
   int wx = 0, wy = 0;
+  ASSERT_NE(geometry.find("X="), std::string::npos) << geometry;
+  ASSERT_NE(geometry.find("Y="), std::string::npos) << geometry;
   std::sscanf(geometry.substr(geometry.find("X=")).c_str(), "X=%d", &wx);
   std::sscanf(geometry.substr(geometry.find("Y=")).c_str(), "Y=%d", &wy);
 
   // A key press as a person makes it (the focused window gets it), then the screen.
-  auto press = [&](const char* key) {
-    ASSERT_TRUE(run(fmt::format("{} windowfocus --sync {} key {}", xdo, wid, key)).first) << key;
-  };
+  auto press = [&](const char* key) { ASSERT_TRUE(this->press(display, wid, key)) << key; };
   auto grab = [&](const char* name) {
     const fs::path p = dir / name;
     EXPECT_TRUE(run(fmt::format("DISPLAY={} import -window root {}", display, p.string())).first);
@@ -190,7 +208,10 @@ TEST_F(ConsoleWindow, TheScreenShowsThePredictedViewAndTheHud) {
   ASSERT_TRUE(m.contains("display")) << m.dump();
   EXPECT_EQ(m["display"]["screenshots"], 2);
   EXPECT_GT(m["display"]["frames"].get<int>(), 30);
+  // The late latch pays: from the master's sample to the swap is one window frame, far less
+  // than the age of the pose the view was rendered for.
   EXPECT_GT(m["display"]["motion_to_photon_ms_p50"].get<double>(), 0.0);
+  EXPECT_LT(m["display"]["motion_to_photon_ms_p50"].get<double>(), m["display"]["render_to_photon_ms_p50"].get<double>());
   remote.signal(SIGTERM);
   EXPECT_EQ(remote.wait(30s), 0) << read_file(dir / "remote.log");
 }
@@ -217,6 +238,94 @@ TEST_F(ConsoleWindow, HeadlessWritesTheViewsAsAnMp4) {
   }
   EXPECT_EQ(frames, m["frames"].get<int>()) << "one video frame per view drawn";
   EXPECT_GT(frames, 5);
+}
+
+// The late latch's re-projection as the window's shader draws it, against OpenCV's warp of
+// the same view through the same homography; and the screen shows what the window read back.
+TEST_F(ConsoleWindow, TheWindowDrawsTheViewThroughTheLatchsHomography) {
+  const std::string display = start_xvfb();
+  ASSERT_FALSE(display.empty());
+  ::setenv("DISPLAY", display.c_str(), 1);
+  auto win = pd::display::WindowDisplay::open({640, 480, false, false, "pd-warp-test"});
+  ASSERT_TRUE(win) << win.error();
+  cv::Mat view(480, 640, CV_8UC3);
+  cv::randu(view, 0, 255);
+  cv::GaussianBlur(view, view, {0, 0}, 2.5);
+  cv::normalize(view, view, 0, 255, cv::NORM_MINMAX);
+  const auto camera = pd::geo::CameraIntrinsics::elbow_camera(640, 480);
+  const pd::geo::Pose rendered = pd::geo::look_at({0, 0, 0.8}, {0, 0, 0}, {0, -1, 0});
+  pd::geo::Pose shown = rendered;
+  shown.translation() += pd::geo::Vec3(0.006, -0.004, 0.002);
+  shown.linear() = rendered.linear() * Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d H = pd::display::timewarp_homography(camera, rendered, shown, 0.5);
+  ASSERT_TRUE((*win)->set_view(view));
+  cv::Mat drawn;
+  for (int i = 0; i < 3; ++i) {   // a few frames: the window is mapped and settled
+    (*win)->poll_keys();
+    (*win)->begin_frame();
+    ASSERT_TRUE((*win)->present(H, &drawn));
+  }
+  ASSERT_EQ(drawn.size(), view.size());
+  cv::Mat expected;
+  cv::Matx33d M;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) M(r, c) = H(r, c);
+  cv::warpPerspective(view, expected, cv::Mat(M), view.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                      cv::BORDER_CONSTANT, cv::Scalar(20, 20, 20));
+  // Away from the border of what was rendered (where the two filters treat the edge apart).
+  cv::Mat inside(view.size(), CV_8U, cv::Scalar(0));
+  for (int y = 0; y < view.rows; ++y)
+    for (int x = 0; x < view.cols; ++x) {
+      const Eigen::Vector3d h = H * Eigen::Vector3d(x, y, 1);
+      const double u = h.x() / h.z(), v = h.y() / h.z();
+      inside.at<uchar>(y, x) = u > 2 && v > 2 && u < view.cols - 3 && v < view.rows - 3 ? 255 : 0;
+    }
+  ASSERT_GT(cv::countNonZero(inside), view.total() / 2);
+  auto masked_psnr = [&](const cv::Mat& a, const cv::Mat& b) {
+    cv::Mat d;
+    cv::absdiff(a, b, d);
+    d.convertTo(d, CV_64F);
+    d = d.mul(d);
+    const double mse = cv::mean(d, inside)[0] / 3 + cv::mean(d, inside)[1] / 3 + cv::mean(d, inside)[2] / 3;
+    return 10 * std::log10(255.0 * 255.0 / std::max(mse, 1e-10));
+  };
+  const double warp_db = masked_psnr(drawn, expected), unwarped_db = masked_psnr(drawn, view);
+  std::printf("the window's warp against OpenCV's: %.1f dB; against the view unwarped: %.1f dB\n", warp_db, unwarped_db);
+  EXPECT_GT(warp_db, 35.0);
+  EXPECT_LT(unwarped_db, 25.0) << "the homography moved nothing: the test proves nothing";
+  // The screen.
+  const fs::path p = dir / "warp_screen.png";
+  ASSERT_TRUE(run(fmt::format("DISPLAY={} import -window root {}", display, p.string())).first);
+  const cv::Mat screen = cv::imread(p.string());
+  ASSERT_GE(screen.cols, 640);
+  ASSERT_GE(screen.rows, 480);
+  cv::Mat drawn_bgr;
+  cv::cvtColor(drawn, drawn_bgr, cv::COLOR_RGB2BGR);
+  EXPECT_GT(psnr(screen(cv::Rect(0, 0, 640, 480)), drawn_bgr), 40.0) << "the screen against the window's read-back";
+  win->reset();
+  ::unsetenv("DISPLAY");
+}
+
+TEST_F(ConsoleWindow, PdSimShowsItsViewsAndStopsWhenTheWindowIsClosed) {
+  const std::string display = start_xvfb();
+  ASSERT_FALSE(display.empty());
+  Child sim({PD_SIM, "--window", "--duration", "60", "--out", (dir / "sim").string()}, dir / "sim.log",
+            {"DISPLAY=" + display});
+  const std::string wid = find_window(display, "pd-sim");
+  ASSERT_FALSE(wid.empty()) << read_file(dir / "sim.log");
+  std::this_thread::sleep_for(3s);
+  ASSERT_TRUE(press(display, wid, "F12"));
+  std::this_thread::sleep_for(1s);
+  ASSERT_TRUE(press(display, wid, "Escape"));
+  // Well before the 60 simulated seconds (minutes of wall time here) are up.
+  ASSERT_EQ(sim.wait(60s), 0) << read_file(dir / "sim.log");
+  const auto m = nlohmann::json::parse(read_file(dir / "sim" / "metrics.json"));
+  EXPECT_GT(m["frames"].get<int>(), 0);
+  EXPECT_LT(m["frames"].get<int>(), 60 * 30 / 2) << "the run did not stop with the window";
+  const cv::Mat shot = cv::imread((dir / "sim" / "window_1.png").string());
+  ASSERT_FALSE(shot.empty()) << "F12 wrote no window_1.png";
+  EXPECT_EQ(shot.cols, 640);
+  EXPECT_EQ(shot.rows, 480);
 }
 
 TEST_F(ConsoleWindow, AConsoleDrawingAnotherSizeThanTheCameraSaysSoAndExits1) {

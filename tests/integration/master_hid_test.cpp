@@ -4,6 +4,8 @@
 // command holds still, no pose jump reaches teleop when it returns, and reading resumes.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -40,6 +42,7 @@ drivers::HidMatch bridge_ids() {
 struct Hand {
   TimePoint t0;
   std::optional<double> inkwell_from, inkwell_until;   // s: a return to the inkwell and back out
+  std::vector<std::pair<double, double>> button2;      // s: when the second button is held
   static constexpr double kLift = 0.2;                 // s to move between the inkwell and the work pose
   drivers::PhantomJoints at(TimePoint t) const {
     const double s = seconds(t - t0);
@@ -64,6 +67,7 @@ struct Hand {
     for (int j = 0; j < 6; ++j) h.joints[j] = u * q[j];
     h.in_inkwell = u == 0.0;
     h.button1 = u < 1.0 || s < 0.3;
+    for (const auto& [from, until] : button2) h.button2 |= s >= from && s < until;
     return h;
   }
 };
@@ -92,6 +96,52 @@ struct PhantomRig {
     return worst;
   }
 };
+
+TEST(MasterOverHid, TheConsolesClutchHoldsTheCameraAndTheSecondButtonsPressesAreCounted) {
+  PhantomRig rig;
+  rig.hand.button2 = {{1.0, 1.05}, {1.3, 1.6}};   // a short tap and a long press
+  rig.run_until(0.8);
+  rig.op.set_console_clutch(true);
+  rig.run_until(0.85);
+  const geo::Pose held = rig.op.desired();
+  rig.run_until(1.8);   // the hand keeps moving
+  EXPECT_LT((rig.op.desired().translation() - held.translation()).norm(), 1e-9) << "the console's clutch let go";
+  EXPECT_TRUE(rig.op.clutched());
+  rig.op.set_console_clutch(false);
+  const double jump = rig.run_until(2.5);
+  EXPECT_LT(jump, 0.002) << "released, teleop goes on from where it held, without a jump";
+  EXPECT_GT((rig.op.desired().translation() - held.translation()).norm(), 1e-4) << "and follows the hand again";
+  EXPECT_EQ(rig.op.button2_presses(), 2u);
+}
+
+TEST(MasterOverHid, TheRemotesCountersAreKeptOnlyUnderItsOwnNamesAndWithinBounds) {
+  PhantomRig rig;
+  link::msg::Envelope e;
+  auto* st = e.mutable_remote_status();
+  auto add = [&](const std::string& name, double v) {
+    auto* c = st->add_counters();
+    c->set_name(name);
+    c->set_value(v);
+  };
+  add("arm.cycles", 1234);
+  add("master.reports", 5);                          // the console's name: a remote cannot claim it
+  add("camera.frames", std::nan(""));                // not a count
+  add("remote." + std::string(100, 'x'), 1);         // too long a name
+  for (int i = 0; i < 400; ++i) add(fmt::format("remote.c{}", i), i);   // more than the cap
+  st->set_last_error(std::string(10000, 'e'));
+  rig.link.remote_end().send(e);
+  for (int i = 0; i < 400; ++i) {
+    rig.clock.advance_to(rig.clock.now() + kMs);
+    rig.op.receive();
+  }
+  const auto& r = rig.op.remote_report();
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->counters.size(), site::RemoteReport::kMaxCounters);
+  EXPECT_EQ(r->counters[0], (std::pair<std::string, double>{"arm.cycles", 1234}));
+  for (const auto& [name, v] : r->counters) EXPECT_TRUE(name.starts_with("arm.") || name.starts_with("remote.")) << name;
+  EXPECT_EQ(rig.op.counters().bad_remote_counters, 3u + (400 - (site::RemoteReport::kMaxCounters - 1)));
+  EXPECT_LE(r->last_error.size(), 512u);
+}
 
 TEST(MasterOverHid, ThePhantomUnplugsAndReturnsWithoutAPoseJump) {
   PhantomRig rig;

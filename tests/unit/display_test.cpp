@@ -94,6 +94,7 @@ HudState healthy() {
   s.mode = "model";
   s.link_up = true;
   s.rtt_ms = 302;
+  s.has_view = true;
   s.view_age_ms = 180;
   s.arm_known = true;
   s.arm_lifecycle = "active";
@@ -132,7 +133,11 @@ TEST(Hud, TheBannerWarnsOfAFaultAnOldViewALostLinkAndTheRawVideo) {
   ASSERT_EQ(w.size(), 1u);
   EXPECT_EQ(w[0], "ARM HAS NO MOTOR POWER");
   s = healthy();
-  s.view_age_ms = -1;
+  s.view_age_ms = -1;   // video, but the clocks are not synced yet: no age to judge
+  EXPECT_TRUE(hud_warnings(s, {}).empty());
+  const auto lines = hud_lines(s, {});
+  EXPECT_NE(std::find(lines.begin(), lines.end(), "frame age n/a (clocks not synced yet)"), lines.end());
+  s.has_view = false;
   EXPECT_EQ(hud_warnings(s, {}), std::vector<std::string>{"NO VIDEO YET"});
 }
 
@@ -158,32 +163,32 @@ TEST(AlignmentResidual, IsZeroAtTheTargetAndInTheTargetsFrame) {
   EXPECT_TRUE(r.tail<3>().isApprox(Eigen::Vector3d(0, 0, 0.05), 1e-12));
 }
 
-TEST(AlignmentTask, ATrialEndsWhenThePoseHasStayedWithinToleranceForTheHoldTime) {
+TEST(AlignmentTask, ATrialEndsWhenTheCameraHasStayedWithinToleranceForTheHoldTime) {
   const geo::Pose a = pose({0, 0, 0.5}, {3.1, 0, 0}), b = pose({0.3, 0, 0.5}, {3.1, 0, 0});
   AlignmentTask task({{'A', a, {}}, {'B', b, {}}}, {0.01, 0.035, 0.5});
   TimePoint t{};
-  EXPECT_FALSE(task.update(t, a, "model")) << "no trial running";
+  EXPECT_FALSE(task.update(t, a, a, "model")) << "no trial running";
   task.start_next(t);
   ASSERT_NE(task.active(), nullptr);
   EXPECT_EQ(task.active()->letter, 'A');
   const geo::Pose near = a * pose({0.004, 0, 0}, {0, 0.01, 0});
   const geo::Pose far = a * pose({0.05, 0, 0}, {0, 0, 0});
-  EXPECT_FALSE(task.update(t += 100ms, far, "model"));
-  EXPECT_FALSE(task.update(t += 100ms, near, "model"));   // within from 0.2 s
+  EXPECT_FALSE(task.update(t += 100ms, far, far, "model"));
+  EXPECT_FALSE(task.update(t += 100ms, near, near, "model"));   // within from 0.2 s
   EXPECT_TRUE(task.within());
-  EXPECT_FALSE(task.update(t += 300ms, near, "model"));
-  EXPECT_FALSE(task.update(t += 100ms, far, "model")) << "left the tolerance before the hold time";
+  EXPECT_FALSE(task.update(t += 300ms, near, near, "model"));
+  EXPECT_FALSE(task.update(t += 100ms, far, far, "model")) << "left the tolerance before the hold time";
   EXPECT_FALSE(task.within());
-  EXPECT_FALSE(task.update(t += 100ms, near, "plane"));   // within again from 0.7 s
-  EXPECT_FALSE(task.update(t += 400ms, near, "model"));
-  const auto done = task.update(t += 100ms, near, "model");   // 0.5 s within at 1.2 s
+  EXPECT_FALSE(task.update(t += 100ms, near, near, "plane"));   // within again from 0.7 s
+  EXPECT_FALSE(task.update(t += 400ms, near, near, "model"));
+  const auto done = task.update(t += 100ms, near, near, "model");   // 0.5 s within at 1.2 s
   ASSERT_TRUE(done);
   EXPECT_TRUE((*done)["aligned"].get<bool>());
   EXPECT_EQ((*done)["letter"], "A");
   EXPECT_NEAR((*done)["time_to_align_s"].get<double>(), 0.7, 1e-9);
   EXPECT_NEAR((*done)["duration_s"].get<double>(), 1.2, 1e-9);
   EXPECT_EQ((*done)["samples"].size(), 7u);
-  EXPECT_EQ((*done)["samples"][4][7], "plane");
+  EXPECT_EQ((*done)["samples"][4][13], "plane");
   EXPECT_NEAR((*done)["final_residual"]["position_m"].get<double>(), 0.004, 1e-9);
   EXPECT_EQ(task.active(), nullptr);
 
@@ -191,15 +196,35 @@ TEST(AlignmentTask, ATrialEndsWhenThePoseHasStayedWithinToleranceForTheHoldTime)
   task.start_next(t);
   EXPECT_EQ(task.active()->letter, 'B');
   task.start_next(t += 1s);
-  const auto abandoned = task.update(t, b, "model");
+  const auto abandoned = task.update(t, b, b, "model");
   ASSERT_TRUE(abandoned);
   EXPECT_FALSE((*abandoned)["aligned"].get<bool>());
   EXPECT_EQ((*abandoned)["letter"], "B");
   EXPECT_TRUE((*abandoned)["time_to_align_s"].is_null());
   EXPECT_EQ(task.active()->letter, 'A') << "the letters come round again";
   task.abort(t);
-  EXPECT_TRUE(task.update(t, a, "model"));
+  EXPECT_TRUE(task.update(t, a, a, "model"));
   EXPECT_EQ(task.active(), nullptr);
+}
+
+TEST(AlignmentTask, ACommandedPoseAloneDoesNotAlign) {
+  const geo::Pose a = pose({0, 0, 0.5}, {3.1, 0, 0});
+  AlignmentTask task({{'A', a, {}}}, {0.01, 0.035, 0.5});
+  TimePoint t{};
+  task.start_next(t);
+  // The operator commands the target, but the camera is still 5 cm off, then no frame at all.
+  const geo::Pose lagging = a * pose({0.05, 0, 0}, {0, 0, 0});
+  for (int i = 0; i < 10; ++i) EXPECT_FALSE(task.update(t += 100ms, a, lagging, "model"));
+  for (int i = 0; i < 10; ++i) EXPECT_FALSE(task.update(t += 100ms, a, std::nullopt, "model"));
+  EXPECT_FALSE(task.within());
+  EXPECT_NEAR(task.last_commanded_residual().norm(), 0.0, 1e-12);
+  task.abort(t);
+  const auto r = task.update(t, a, std::nullopt, "model");
+  ASSERT_TRUE(r);
+  EXPECT_FALSE((*r)["aligned"].get<bool>());
+  EXPECT_NEAR((*r)["final_residual"]["position_m"].get<double>(), 0.05, 1e-9) << "the camera's, as last seen";
+  EXPECT_NEAR((*r)["final_commanded_residual"]["position_m"].get<double>(), 0.0, 1e-9);
+  EXPECT_TRUE((*r)["samples"][15][7].is_null()) << "no camera pose: no camera residual";
 }
 
 using AlignmentTargets = test::BenchSceneTest<640, 480>;

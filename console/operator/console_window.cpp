@@ -1,5 +1,6 @@
 #include "console/operator/console_window.h"
 
+#include <algorithm>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -77,7 +78,8 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
   const double display_hz = config.display_hz > 0 ? config.display_hz : w.monitor_refresh_hz();
   fig.display_hz = display_hz;
   const Duration period = from_seconds(1.0 / display_hz);
-  TimePoint next = start;
+  TimePoint next = start, last_log = start;
+  size_t logged_from = 0;
   // A finished (or abandoned) trial's result file and its line in the HUD.
   auto record_trial = [&](const nlohmann::json& done) -> std::expected<void, std::string> {
     const std::string name =
@@ -215,6 +217,17 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
     if (view.serial != 0 && !raw) {
       last_rtp = ms(swap->after_swap - view.pose_sampled);
       fig.render_to_photon_ms.push_back(last_rtp);
+    }
+    // The log: the latency over the last 10 s, as the HUD shows it frame by frame.
+    if (swap->after_swap - last_log >= std::chrono::seconds(10)) {
+      std::vector<double> recent(fig.motion_to_photon_ms.begin() + std::ptrdiff_t(logged_from),
+                                 fig.motion_to_photon_ms.end());
+      std::sort(recent.begin(), recent.end());
+      fmt::print(stderr, "pd-console: window {:.1f} fps, motion-to-photon p50 {:.1f} ms, p99 {:.1f} ms (last {:.0f} s)\n",
+                 recent.size() / seconds(swap->after_swap - last_log), recent[recent.size() / 2],
+                 recent[std::min(recent.size() - 1, recent.size() * 99 / 100)], seconds(swap->after_swap - last_log));
+      last_log = swap->after_swap;
+      logged_from = fig.motion_to_photon_ms.size();
     }
     if (recording.isOpened() && window_rgb.size() != recording_size) {
       // The window was resized: a recording keeps one frame size, so this one ends here.

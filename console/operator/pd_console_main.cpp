@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
       cli::number_flag("max-view-age", "ms: an older view is flagged in the HUD's banner (default 1000)",
                        wc.bounds.max_view_age_ms, 1, 1e6),
       cli::switch_flag("trial", "start the alignment task's first trial at once (T starts the next)", wc.start_trial),
-      cli::text_flag("video", "headless: also write the shown views to this MP4 file", video),
+      cli::text_flag("video", "headless: also write the shown views to this MP4 file, in real time at --display-hz",
+                     video),
       cli::switch_flag("at-rest", "the mock operator lifts the stylus and holds it still (no standard motion)", at_rest),
       cli::switch_flag("help", "this text", help),
   });
@@ -208,6 +209,8 @@ int main(int argc, char** argv) {
   uint64_t views_link_lost = 0, link_losses = 0;
   console::ViewSlot slot;   // the window's view, with --window
   cv::VideoWriter video_out;
+  int64_t video_written = 0;
+  TimePoint video_start{};
   // The views: drawn, scored and written on this thread, or with --window on their own (the
   // window keeps the main thread, GLFW's rule), each with its own GL context.
   auto run_views = [&]() -> std::expected<void, std::string> {
@@ -288,9 +291,13 @@ int main(int argc, char** argv) {
                   model ? model->keyframes.size() : 0, model ? model->mesh_triangles.size() : 0});
       }
       if (video_out.isOpened()) {
+        // In real time at --display-hz: a view that took longer than a period is repeated.
+        const TimePoint now = clock.now();
+        if (video_written == 0) video_start = now;
+        const int64_t due = 1 + int64_t(seconds(now - video_start) * o.display_hz);
         cv::Mat bgr;
-        cv::cvtColor(views.shown_rgb(*newest), bgr, cv::COLOR_RGB2BGR);
-        video_out.write(bgr);
+        if (video_written < due) cv::cvtColor(views.shown_rgb(*newest), bgr, cv::COLOR_RGB2BGR);
+        for (; video_written < due; ++video_written) video_out.write(bgr);
       }
       if (auto r = (*truth_renderer)->render(desired, truth); !r) return std::unexpected("the truth: " + r.error());
       sim::score_views(result, views, *newest, truth, sim::is_moving(desired, newest->T_world_camera));

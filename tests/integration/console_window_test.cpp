@@ -236,8 +236,11 @@ TEST_F(ConsoleWindow, HeadlessWritesTheViewsAsAnMp4) {
     EXPECT_EQ(f.rows, 480);
     ++frames;
   }
-  EXPECT_EQ(frames, m["frames"].get<int>()) << "one video frame per view drawn";
-  EXPECT_GT(frames, 5);
+  // In real time at 10 a second, from the first view (after the first frame came) to the end
+  // of the 4 s: a late view is repeated, views drawn back to back to catch up are not all kept.
+  EXPECT_LE(frames, 4 * 10 + 1) << "more frames than 4 s at 10 a second";
+  EXPECT_GT(frames, 20);
+  EXPECT_GT(m["frames"].get<int>(), 20);
 }
 
 // The late latch's re-projection as the window's shader draws it, against OpenCV's warp of

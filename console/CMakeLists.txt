@@ -22,7 +22,9 @@ add_library(pd_display STATIC
   display/console_keys.cpp
   display/alignment_task.cpp
   display/hud.cpp
+  display/console_display.cpp
   display/window_display.cpp
+  display/offscreen_display.cpp
   ${IMGUI_BACKEND_SOURCES}/imgui_impl_opengl3.cpp)
 target_compile_definitions(pd_display PRIVATE IMGUI_IMPL_OPENGL_ES3)
 set_source_files_properties(${IMGUI_BACKEND_SOURCES}/imgui_impl_opengl3.cpp PROPERTIES

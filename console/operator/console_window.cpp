@@ -43,10 +43,9 @@ std::expected<void, std::string> write_png(const fs::path& path, const cv::Mat& 
 }  // namespace
 
 std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindowConfig& config,
-                                                             ConsoleWindowSources src, std::atomic<bool>& stop) {
-  auto win = display::WindowDisplay::open(config.window);
-  if (!win) return std::unexpected(win.error());
-  display::WindowDisplay& w = **win;
+                                                             ConsoleWindowSources src, display::ConsoleDisplay& w,
+                                                             std::atomic<bool>& stop) {
+  w.make_current();
   WindowFigures fig;
   fig.renderer = w.renderer();
   const fs::path out(config.out_dir);
@@ -79,6 +78,7 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
   fig.display_hz = display_hz;
   const Duration period = from_seconds(1.0 / display_hz);
   TimePoint next = start, last_log = start;
+  TimePoint next_screenshot = start + from_seconds(config.screenshot_every_s);
   size_t logged_from = 0;
   // A finished (or abandoned) trial's result file and its line in the HUD.
   auto record_trial = [&](const nlohmann::json& done) -> std::expected<void, std::string> {
@@ -94,11 +94,29 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
     fig.trials.push_back(std::move(summary));
     return {};
   };
+  auto start_recording = [&](TimePoint now) {
+    const fs::path p = out / fmt::format("recording_{}.mp4", ++fig.recordings);
+    w.refresh_size();
+    recording_size = cv::Size(w.framebuffer_width(), w.framebuffer_height());
+    recording.open(p.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), display_hz, recording_size);
+    if (!recording.isOpened()) {
+      notice = fmt::format("could not record to {}", p.string());
+      notice_until = now + std::chrono::seconds(5);
+    }
+  };
+  if (config.record) {
+    start_recording(start);
+    if (!recording.isOpened()) return std::unexpected(fmt::format("--record: {} (is the folder writable?)", notice));
+  }
   while (!stop && !w.should_close()) {
     // Paced here: a display without a refresh to wait on (Xvfb) would otherwise spin.
     next = std::max(next + period, clock_now() - period);
     std::this_thread::sleep_until(next);
     bool screenshot = false;
+    if (config.screenshot_every_s > 0 && clock_now() >= next_screenshot) {
+      screenshot = true;
+      next_screenshot = clock_now() + from_seconds(config.screenshot_every_s);
+    }
     for (int key : w.poll_keys()) {
       const auto a = display::action_for_key(key);
       if (!a) continue;
@@ -121,18 +139,8 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
           src.set_console_clutch(clutch);
           break;
         case ConsoleAction::Record:
-          if (recording.isOpened()) {
-            recording.release();
-          } else {
-            const fs::path p = out / fmt::format("recording_{}.mp4", ++fig.recordings);
-            recording.open(p.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), display_hz,
-                           cv::Size(w.framebuffer_width(), w.framebuffer_height()));
-            recording_size = cv::Size(w.framebuffer_width(), w.framebuffer_height());
-            if (!recording.isOpened()) {
-              notice = fmt::format("could not record to {}", p.string());
-              notice_until = now + std::chrono::seconds(5);
-            }
-          }
+          if (recording.isOpened()) recording.release();
+          else start_recording(now);
           break;
         case ConsoleAction::ToggleHud: show_hud = !show_hud; break;
         case ConsoleAction::ToggleDiagnostics: show_diag = !show_diag; break;

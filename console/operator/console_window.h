@@ -15,6 +15,7 @@
 
 #include "console/display/alignment_task.h"
 #include "console/display/hud.h"
+#include "console/display/console_display.h"
 #include "console/display/window_display.h"
 #include "console/operator/view_slot.h"
 #include "core/geometry/camera_model.h"
@@ -39,6 +40,8 @@ struct ConsoleWindowConfig {
   double plane_depth = 0.5;        // m: the late latch re-projects through this plane
   display::HudBounds bounds;
   bool start_trial = false;        // the alignment task's first trial at start
+  bool record = false;             // record from the start (R toggles; a display without keys needs it)
+  double screenshot_every_s = 0;   // > 0: a screenshot this often, as F12 takes one
 };
 
 struct ConsoleWindowSources {
@@ -59,7 +62,9 @@ struct WindowFigures {
   std::vector<nlohmann::json> trials;
 };
 
+// Runs on `display` (a window, or a plain EGL surface) until it closes, Esc, or `stop`.
 std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindowConfig& config,
-                                                             ConsoleWindowSources sources, std::atomic<bool>& stop);
+                                                             ConsoleWindowSources sources, display::ConsoleDisplay& display,
+                                                             std::atomic<bool>& stop);
 
 }  // namespace pd::console

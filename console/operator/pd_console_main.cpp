@@ -22,6 +22,7 @@
 #include "console/common/heap_tuning.h"
 #include "console/common/link_flags.h"
 #include "console/display/console_keys.h"
+#include "console/display/offscreen_display.h"
 #include "console/operator/console_window.h"
 #include "console/operator/view_slot.h"
 #include "console/sim/alignment_targets.h"
@@ -52,7 +53,7 @@ int main(int argc, char** argv) {
   double connect_timeout = 30;
   bool help = false, score_all = false, at_rest = false;
   console::ConsoleWindowConfig wc;
-  bool window = false, headless = false;
+  bool window = false, headless = false, offscreen = false;
   std::string video;
   wc.window.width = wc.window.height = 0;   // not given: the view's size
   o.duration_s = -1;   // not given: 10 s, or with --window until the window is closed
@@ -78,6 +79,12 @@ int main(int argc, char** argv) {
       cli::number_flag("window-hz", "the window's frames a second (default: the monitor's refresh rate; Xvfb reports "
                        "60)", wc.display_hz, 1, 500),
       cli::switch_flag("headless", "no window: write the views (OUT/frames, --video MP4); the default", headless),
+      cli::switch_flag("offscreen", "with --window, where there is no desktop: the same console (HUD, latch, trials) on a "
+                       "plain EGL surface, its frames recorded (--record) instead of shown", offscreen),
+      cli::switch_flag("record", "with --window: record the window from the start to OUT/recording_1.mp4 (R toggles)",
+                       wc.record),
+      cli::number_flag("screenshot-every", "with --window: a screenshot every S seconds, as F12 takes one",
+                       wc.screenshot_every_s, 0.05, 3600),
       cli::number_flag("max-view-age", "ms: an older view is flagged in the HUD's banner (default 1000)",
                        wc.bounds.max_view_age_ms, 1, 1e6),
       cli::switch_flag("trial", "start the alignment task's first trial at once (T starts the next)", wc.start_trial),
@@ -105,9 +112,19 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "pd-console: --headless: not with --window\n");
     return 2;
   }
-  if (!window && (wc.window.fullscreen || wc.start_trial || size_given)) {
+  if (!window && (wc.window.fullscreen || wc.start_trial || size_given || offscreen || wc.record ||
+                  wc.screenshot_every_s > 0)) {
     fmt::print(stderr, "pd-console: --{}: only with --window\n",
-               wc.window.fullscreen ? "fullscreen" : wc.start_trial ? "trial" : "window-size");
+               wc.window.fullscreen ? "fullscreen"
+               : wc.start_trial     ? "trial"
+               : offscreen          ? "offscreen"
+               : wc.record          ? "record"
+               : size_given         ? "window-size"
+                                    : "screenshot-every");
+    return 2;
+  }
+  if (offscreen && wc.window.fullscreen) {
+    fmt::print(stderr, "pd-console: --fullscreen: not with --offscreen (no screen to fill)\n");
     return 2;
   }
   if (window && !video.empty()) {
@@ -402,19 +419,34 @@ int main(int argc, char** argv) {
     wc.out_dir = o.out_dir;
     wc.camera = camera;
     wc.plane_depth = plane_depth;
-    auto f = console::run_console_window(
-        wc,
-        {slot, latch,
-         [&](bool on) {
-           std::lock_guard lock(op_mutex);
-           op.set_console_clutch(on);
-         },
-         sim::alignment_targets(scene)},
-        g_stop);
+    // A window on the desktop, or the same console on a plain EGL surface where there is none.
+    std::expected<std::unique_ptr<display::ConsoleDisplay>, std::string> screen;
+    if (offscreen) {
+      auto d = display::OffscreenDisplay::open(wc.window.width, wc.window.height,
+                                               wc.display_hz > 0 ? wc.display_hz : 60.0);
+      if (d) screen = std::move(*d);
+      else screen = std::unexpected(d.error());
+    } else {
+      auto d = display::WindowDisplay::open(wc.window);
+      if (d) screen = std::move(*d);
+      else screen = std::unexpected(d.error());
+    }
+    std::expected<console::WindowFigures, std::string> f = std::unexpected(screen ? "" : screen.error());
+    if (screen) {
+      f = console::run_console_window(wc,
+                                      {slot, latch,
+                                       [&](bool on) {
+                                         std::lock_guard lock(op_mutex);
+                                         op.set_console_clutch(on);
+                                       },
+                                       sim::alignment_targets(scene)},
+                                      **screen, g_stop);
+    }
     g_stop = true;
     view_thread.join();
     if (!f) {
-      fmt::print(stderr, "pd-console: the window: {} (run without --window to write the views instead)\n", f.error());
+      fmt::print(stderr, "pd-console: the {}: {} (run without --window to write the views instead{})\n",
+                 offscreen ? "offscreen console" : "window", f.error(), offscreen ? "" : ", or add --offscreen");
       return 1;
     }
     if (!views_done) {

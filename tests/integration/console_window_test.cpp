@@ -56,6 +56,10 @@ class ConsoleWindow : public ::testing::Test {
     port = 20000 + (::getpid() * 13 + ::testing::UnitTest::GetInstance()->random_seed()) % 20000;
   }
   void TearDown() override {
+    if (xvfb) {   // asked to go, it removes its socket and lock (killed, it would leave them)
+      xvfb->signal(SIGTERM);
+      xvfb->wait(10s);
+    }
     if (!HasFailure() && !std::getenv("PD_KEEP_TEST_DIR")) fs::remove_all(dir);
   }
   std::vector<std::string> remote_args() const {
@@ -67,20 +71,25 @@ class ConsoleWindow : public ::testing::Test {
     return {PD_CONSOLE, "--key", (dir / "console.key").string(), "--server-key", (dir / "remote.pub").string(),
             "--connect", fmt::format("tcp://127.0.0.1:{}", port), "--add-delay", "0.15", "--out", out.string()};
   }
-  // A display of our own (a number from the pid, so parallel runs do not meet); empty on failure.
+  // A display of our own, empty on failure: a number no server holds (none of its lock files),
+  // ready once a client can talk to it (a socket file alone may be a killed server's).
   std::string start_xvfb() {
     const bool tools = run("command -v Xvfb && command -v xdotool && command -v import").first;
     EXPECT_TRUE(tools) << "Xvfb, xdotool and ImageMagick's import are needed (scripts/setup.sh deps installs them)";
     if (!tools) return "";
-    const int number = 100 + ::getpid() % 400;
+    int number = 100 + ::getpid() % 400;
+    while (fs::exists(fmt::format("/tmp/.X{}-lock", number)) || fs::exists(fmt::format("/tmp/.X11-unix/X{}", number)))
+      ++number;
     const std::string display = fmt::format(":{}", number);
     xvfb = std::make_unique<Child>(
         std::vector<std::string>{"/usr/bin/Xvfb", display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"},
         dir / "xvfb.log");
-    const fs::path socket = fmt::format("/tmp/.X11-unix/X{}", number);
-    for (int i = 0; i < 200 && !fs::exists(socket); ++i) std::this_thread::sleep_for(50ms);
-    EXPECT_TRUE(fs::exists(socket)) << read_file(dir / "xvfb.log");
-    return fs::exists(socket) ? display : "";
+    for (int i = 0; i < 100; ++i) {
+      if (run(fmt::format("DISPLAY={} xdotool getdisplaygeometry >/dev/null 2>&1", display)).first) return display;
+      std::this_thread::sleep_for(100ms);
+    }
+    ADD_FAILURE() << "Xvfb did not come up on " << display << ": " << read_file(dir / "xvfb.log");
+    return "";
   }
   // The first window whose name has `name`, on `display`.
   std::string find_window(const std::string& display, const std::string& name) {
@@ -329,6 +338,50 @@ TEST_F(ConsoleWindow, PdSimShowsItsViewsAndStopsWhenTheWindowIsClosed) {
   ASSERT_FALSE(shot.empty()) << "F12 wrote no window_1.png";
   EXPECT_EQ(shot.cols, 640);
   EXPECT_EQ(shot.rows, 480);
+}
+
+// Where there is no desktop, the same console on a plain EGL surface: no DISPLAY at all, its
+// frames recorded and screenshotted as the window's would be.
+TEST_F(ConsoleWindow, WithoutADesktopTheConsoleDrawsOnAPlainEglSurface) {
+  Child remote(remote_args(), dir / "remote.log");
+  ASSERT_TRUE(wait_for_text(dir / "remote.log", "listening on", 30s)) << read_file(dir / "remote.log");
+  auto ca = console_args(dir / "console");
+  ca.insert(ca.end(), {"--window", "--offscreen", "--record", "--at-rest", "--screenshot-every", "2", "--duration", "7",
+                       "--window-hz", "30", "--display-hz", "10"});
+  Child console(ca, dir / "console.log", {"DISPLAY=", "WAYLAND_DISPLAY="});
+  ASSERT_EQ(console.wait(120s), 0) << read_file(dir / "console.log");
+  remote.signal(SIGTERM);
+  EXPECT_EQ(remote.wait(30s), 0) << read_file(dir / "remote.log");
+  const auto m = nlohmann::json::parse(read_file(dir / "console" / "metrics.json"));
+  EXPECT_TRUE(m["display"]["window"].get<bool>());
+  EXPECT_GT(m["display"]["frames"].get<int>(), 60);
+  ASSERT_GE(m["display"]["screenshots"].get<int>(), 2);
+  // The last screenshot: its centre is the view the console rendered, its HUD names the mode.
+  const int n = m["display"]["screenshots"].get<int>();
+  const cv::Mat own = cv::imread((dir / "console" / fmt::format("screenshot_{}.png", n)).string());
+  const cv::Mat view = cv::imread((dir / "console" / fmt::format("view_{}.png", n)).string());
+  ASSERT_FALSE(own.empty());
+  ASSERT_FALSE(view.empty());
+  const auto j = nlohmann::json::parse(read_file(dir / "console" / fmt::format("screenshot_{}.json", n)));
+  const cv::Rect centre(view.cols / 4, view.rows / 4, view.cols / 2, view.rows / 2);
+  EXPECT_GT(psnr(own(centre + to_rect(j["view_rect"]).tl()), view(centre)), 40.0);
+  bool has_mode = false;
+  for (const auto& line : j["hud"]) has_mode |= line.get<std::string>().starts_with("MODE ");
+  EXPECT_TRUE(has_mode) << j["hud"].dump();
+  const cv::Rect left = to_rect(j["hud_rects"][1]);
+  cv::Mat d;
+  cv::absdiff(own(left), view(left - to_rect(j["view_rect"]).tl()), d);
+  EXPECT_GT(cv::mean(d)[0], 5.0) << "no HUD panel over the view";
+  // The recording: the whole run, at the window's size.
+  cv::VideoCapture cap((dir / "console" / "recording_1.mp4").string());
+  ASSERT_TRUE(cap.isOpened());
+  int frames = 0;
+  cv::Mat f;
+  while (cap.read(f)) {
+    EXPECT_EQ(f.size(), own.size());
+    ++frames;
+  }
+  EXPECT_EQ(frames, m["display"]["frames"].get<int>()) << "every frame drawn is in the recording";
 }
 
 TEST_F(ConsoleWindow, AConsoleDrawingAnotherSizeThanTheCameraSaysSoAndExits1) {

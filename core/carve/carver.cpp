@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <unordered_map>
@@ -27,6 +28,8 @@ namespace {
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 struct CellInfo {
   std::vector<uint32_t> rays;   // the rays that cross this cell
+  uint32_t refill = 0;          // the refill that made it, and its index there (which cells a walk may enter)
+  uint32_t fill = 0;
   uint8_t listed = 0;           // bit i: facet i is in the surface map (spares a lookup per facet)
 };
 using Vb = CGAL::Triangulation_vertex_base_with_info_3<uint32_t, K>;
@@ -83,6 +86,10 @@ struct Carver::Impl {
   std::vector<LogEntry> log;
   uint64_t log_start = 0;   // versions before this are no longer in the log
   uint64_t version = 0;
+  uint32_t refills = 0;
+  bool reference = false;   // the batch reference: rays walked by CGAL's traverser only, not by our own walks
+  std::vector<std::pair<uint32_t, uint32_t>> ray_slot;   // per ray: the grouping that saw it last, and its run there
+  uint32_t groupings = 0;
   CarveCounters counters;
   Cell hint;
 
@@ -109,6 +116,8 @@ struct Carver::Impl {
     ++counters.ray_walks;
     if (!origin_hint_ok()) origin_hint = hint;
     std::vector<Cell> out;
+    if (!reference && walk_from_origin(ray, out)) return out;
+    out.clear();
     const uint64_t unsure = counters.unsure_crossings;
     const Vertex end = points.at(ray.point).vertex;
     bool first = true, doubt = false;
@@ -143,6 +152,32 @@ struct Carver::Impl {
       }
     }
     return out;
+  }
+
+  // The cells a ray crosses by its own walk: from the cell holding its origin, out through
+  // the face it leaves by, each cell decided by the exact test, to the cell with its end as a
+  // vertex. False where the walk cannot be trusted (the origin on a face, the ray through an
+  // edge or a point, or along a face): then CGAL's traverser and the search below decide.
+  bool walk_from_origin(const RayRecord& ray, std::vector<Cell>& out) {
+    DT::Locate_type lt;
+    int li, lj;
+    Cell c = dt.locate(to_cgal(ray.origin), lt, li, lj, origin_hint);
+    if (lt != DT::CELL || dt.is_infinite(c)) return false;
+    origin_hint = c;   // rays of one keyframe share their origin
+    for (size_t steps = 0; steps <= dt.number_of_cells(); ++steps) {
+      const Tetra t = tetra(c);
+      const Ends v(t, ray.origin, ray.end);
+      ++counters.cells_walked;
+      if (!crosses(c, ray, t, v)) return false;   // the walk and the exact test disagree
+      out.push_back(c);
+      // A cell with the ray's end as a vertex holds the rest of it (it is convex).
+      if (std::find(t.ids.begin(), t.ids.end(), ray.point) != t.ids.end()) return true;
+      const Step x = step(t, v, true);
+      if (x.face < 0 || !x.sure || x.s > 1 + x.err) return false;
+      c = c->neighbor(x.face);
+      if (dt.is_infinite(c)) return false;
+    }
+    return false;
   }
 
   // Records a ray in the cells it crosses; `changed` collects the cells that became
@@ -258,26 +293,34 @@ struct Carver::Impl {
   }
 
   // A tetrahedron as four planes n.x = w, normals pointing inside, each with a bound on the
-  // rounding of n.x - w for any x in the working volume.
+  // rounding of n.x - w for any x in the working volume. Its vertices' point ids ride
+  // along, so that a test needs nothing more from the cell. Plain arrays: the tests run
+  // millions of times and must inline.
   struct Tetra {
-    Eigen::Matrix<double, 4, 3> n;
-    Eigen::Vector4d w, eps;
+    double n[4][3], w[4], eps[4];
+    std::array<uint32_t, 4> ids;
+    double value(int i, const Eigen::Vector3d& x) const { return n[i][0] * x.x() + n[i][1] * x.y() + n[i][2] * x.z() - w[i]; }
+    double slope(int i, const Eigen::Vector3d& d) const { return n[i][0] * d.x() + n[i][1] * d.y() + n[i][2] * d.z(); }
   };
   Tetra tetra(Cell c) const {
     std::array<Eigen::Vector3d, 4> p;
-    for (int i = 0; i < 4; ++i) p[i] = to_eigen(c->vertex(i)->point());
     Tetra t;
+    for (int i = 0; i < 4; ++i) {
+      p[i] = to_eigen(c->vertex(i)->point());
+      t.ids[i] = c->vertex(i)->info();
+    }
     for (int i = 0; i < 4; ++i) {
       const Eigen::Vector3d& q = p[(i + 1) & 3];
       const Eigen::Vector3d e1 = p[(i + 2) & 3] - q, e2 = p[(i + 3) & 3] - q;
       Eigen::Vector3d n = e1.cross(e2);
       if (n.dot(p[i] - q) < 0) n = -n;
-      t.n.row(i) = n.transpose();
+      for (int k = 0; k < 3; ++k) t.n[i][k] = n[k];
       t.w[i] = n.dot(q);
       // About 1e3 times the worst rounding of n.x - w for coordinates within `scale`: the
       // normal's own (relative to its edges) and that of its edges' differences, carried
-      // over a lever of `scale`.
-      t.eps[i] = 1e-13 * scale * (e1.norm() * e2.norm() + scale * (e1.norm() + e2.norm()));
+      // over a lever of `scale`. Edge lengths are bounded by their 1-norms (no square roots).
+      const double l1 = e1.lpNorm<1>(), l2 = e2.lpNorm<1>();
+      t.eps[i] = 1e-13 * scale * (l1 * l2 + scale * (l1 + l2));
     }
     return t;
   }
@@ -287,9 +330,17 @@ struct Carver::Impl {
   // Whether segment a-b meets the open tetrahedron, decided in floating point only where
   // the rounding bounds leave no doubt.
   enum class Crossing { No, Yes, Unsure };
-  static Crossing crossing(const Tetra& t, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-    const Eigen::Vector4d fa = t.n * a - t.w, fb = t.n * b - t.w;
-    if (((fa.array() < -t.eps.array()) && (fb.array() < -t.eps.array())).any()) return Crossing::No;
+  // The four planes' values at a segment's ends: what a test and a walk's step share.
+  struct Ends {
+    double a[4], b[4];
+    Ends(const Tetra& t, const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+      for (int i = 0; i < 4; ++i) a[i] = t.value(i, from), b[i] = t.value(i, to);
+    }
+  };
+  static Crossing crossing(const Tetra& t, const Ends& v) {
+    const double *fa = v.a, *fb = v.b;
+    for (int i = 0; i < 4; ++i)
+      if (fa[i] < -t.eps[i] && fb[i] < -t.eps[i]) return Crossing::No;   // both outside one face
     double t0 = 0.0, t1 = 1.0, e0 = 0.0, e1 = 0.0;
     bool unsure = false;
     for (int i = 0; i < 4; ++i) {
@@ -361,10 +412,12 @@ struct Carver::Impl {
   // Whether a ray crosses a finite cell's interior: the one test behind every carving
   // decision, so that the incremental and the batch carving agree even where the geometry
   // is degenerate (a ray through a point or along a facet).
-  bool crosses(Cell c, const RayRecord& ray, const Tetra* t = nullptr) {
+  bool crosses(Cell c, const RayRecord& ray) { return crosses(c, ray, tetra(c)); }
+  bool crosses(Cell c, const RayRecord& ray, const Tetra& t) { return crosses(c, ray, t, Ends(t, ray.origin, ray.end)); }
+  bool crosses(Cell c, const RayRecord& ray, const Tetra& t, const Ends& v) {
     for (int j = 0; j < 4; ++j)
-      if (c->vertex(j)->info() == ray.point) return crosses_at_end(c, j, to_cgal(ray.origin));
-    const Crossing x = t ? crossing(*t, ray.origin, ray.end) : crossing(tetra(c), ray.origin, ray.end);
+      if (t.ids[j] == ray.point) return crosses_at_end(c, j, to_cgal(ray.origin));
+    const Crossing x = crossing(t, v);
     if (x != Crossing::Unsure) return x == Crossing::Yes;
     ++counters.unsure_crossings;
     return crosses_exactly(c, ray.origin, ray.end);
@@ -372,9 +425,9 @@ struct Carver::Impl {
   // The part [t0, t1] of segment a-b inside the tetrahedron (empty: t0 > t1).
   static std::pair<double, double> clip(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Tetra& t) {
     double t0 = 0.0, t1 = 1.0;
-    const Eigen::Vector4d fa = t.n * a - t.w, fd4 = t.n * (b - a);
+    const Eigen::Vector3d d = b - a;
     for (int i = 0; i < 4; ++i) {
-      const double f0 = fa[i], fd = fd4[i];
+      const double f0 = t.value(i, a), fd = t.slope(i, d);
       if (std::abs(fd) < 1e-300) {
         if (f0 < 0) return {1.0, 0.0};
         continue;
@@ -390,6 +443,7 @@ struct Carver::Impl {
   struct Affected {
     uint32_t ray;
     double t0, t1;
+    bool whole = false;   // the clip missed numerically: all of the ray
   };
   void collect_rays(const std::vector<Cell>& cells, std::vector<Affected>& out) const {
     for (Cell c : cells) {
@@ -398,76 +452,192 @@ struct Carver::Impl {
       for (uint32_t r : c->info().rays) {
         const RayRecord& ray = rays[r];
         auto [t0, t1] = clip(ray.origin, ray.end, t);
-        if (t0 > t1 + 1e-9) t0 = 0.0, t1 = 1.0;   // numerically missed: walk it all
+        if (t0 > t1 + 1e-9) {
+          out.push_back({r, 0.0, 1.0, true});   // numerically missed: all of it
+          continue;
+        }
         out.push_back({r, t0, t1});
       }
     }
   }
 
+  // Where segment a + s (b - a) leaves a tetrahedron it is inside of (forward) or entered it
+  // (backward): the parameter, the face, and whether that is certain in floating point (no
+  // other face within the rounding bounds, the segment not along the face).
+  struct Step {
+    double s;
+    int face;
+    bool sure;
+    double err = 0.0;   // bound on the rounding of s
+  };
+  static Step step(const Tetra& t, const Ends& v, bool forward) {
+    Step best{forward ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity(), -1, true};
+    double best_err = 0.0;
+    double runner = best.s, runner_err = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      const double f0 = v.a[i], f1 = v.b[i], df = f1 - f0, eps = t.eps[i];
+      if (std::abs(df) <= 2 * eps) {
+        if (std::min(f0, f1) <= eps) best.sure = false;   // along a face it may leave by
+        continue;
+      }
+      if (forward ? df > 0 : df < 0) continue;   // a face it moves away from
+      const double x = f0 / -df, err = 2 * eps / std::abs(df) + 1e-12;
+      if (forward ? x < best.s : x > best.s) {
+        runner = best.s, runner_err = best_err;
+        best = {x, i, best.sure}, best_err = err;
+      } else if (forward ? x < runner : x > runner) {
+        runner = x, runner_err = err;
+      }
+    }
+    if (std::isfinite(runner) && std::abs(runner - best.s) <= best_err + runner_err) best.sure = false;
+    best.err = best_err;
+    return best;
+  }
+
   // Puts each live ray of `affected` (those that crossed the cells that went) into the new
-  // `cells` that fill their hole and that it crosses. A test per (ray, cell) is much cheaper
-  // than walking the ray again.
+  // `cells` that fill their hole and that it crosses. Each stretch of a ray inside the hole
+  // is walked: the new cell holding a point of it is located, and the ray is followed from
+  // there, facet by facet, both ways until it leaves the hole; every cell met is decided by
+  // the exact test. Where the walk is not certain (the ray through an edge or a point of the
+  // hole, or along a face) the stretch is tested against every new cell near it instead.
   void refill(const std::vector<Cell>& cells, std::vector<Affected>& affected, std::vector<Cell>& touched) {
-    std::sort(affected.begin(), affected.end(), [](const Affected& x, const Affected& y) { return x.ray < y.ray; });
+    // By ray, then by where each part starts. The distinct rays are found through a
+    // per-ray slot, so only they are sorted (about a third of the parts), then each ray's
+    // few parts.
+    {
+      if (ray_slot.size() < rays.size()) ray_slot.resize(rays.size(), {0, 0});
+      const uint32_t group_id = ++groupings;
+      std::vector<uint32_t> distinct;
+      for (const Affected& x : affected) {
+        auto& [id, count] = ray_slot[x.ray];
+        if (id != group_id) {
+          id = group_id, count = 0;
+          distinct.push_back(x.ray);
+        }
+        ++count;
+      }
+      std::sort(distinct.begin(), distinct.end());
+      uint32_t at = 0;
+      for (uint32_t r : distinct) std::exchange(ray_slot[r].second, at += ray_slot[r].second);   // now: the end of its run
+      std::vector<Affected> sorted_parts(affected.size());
+      for (auto it = affected.rbegin(); it != affected.rend(); ++it) sorted_parts[--ray_slot[it->ray].second] = *it;
+      for (size_t i = 0; i < sorted_parts.size();) {
+        size_t j = i + 1;
+        while (j < sorted_parts.size() && sorted_parts[j].ray == sorted_parts[i].ray) ++j;
+        std::sort(sorted_parts.begin() + static_cast<long>(i), sorted_parts.begin() + static_cast<long>(j),
+                  [](const Affected& x, const Affected& y) { return x.t0 < y.t0; });
+        i = j;
+      }
+      affected = std::move(sorted_parts);
+    }
     struct Fill {
       Cell cell;
       Tetra tetra;
       Eigen::AlignedBox3d box;
     };
     std::vector<Fill> fill;
+    fill.reserve(cells.size());
+    const uint32_t refill_id = ++refills;
+    Eigen::AlignedBox3d all;
     for (Cell c : cells) {
       if (dt.is_infinite(c)) continue;
       Fill f{c, tetra(c), {}};
       for (int k = 0; k < 4; ++k) f.box.extend(to_eigen(c->vertex(k)->point()));
+      all.extend(f.box);
+      c->info().refill = refill_id;
+      c->info().fill = static_cast<uint32_t>(fill.size());
       fill.push_back(f);
     }
-    // A big hole (a point far from the others) has hundreds of cells and thousands of rays:
-    // the cells are binned in a grid, so each ray is tested only against those near it.
-    Eigen::AlignedBox3d all;
-    for (const auto& f : fill) all.extend(f.box);
-    const int g = std::clamp(static_cast<int>(std::cbrt(static_cast<double>(fill.size()) / 4.0)), 1, 16);
-    const Eigen::Array3d bin_size = (all.sizes().array() / g).max(1e-12);
-    auto bin = [&](const Eigen::Vector3d& p) {
-      return ((p - all.min()).array() / bin_size).floor().max(0.0).min(g - 1.0).cast<int>().eval();
-    };
-    std::vector<std::vector<uint32_t>> bins(static_cast<size_t>(g * g * g));
-    auto for_bins = [&](const Eigen::AlignedBox3d& b, auto&& f) {
-      const Eigen::Array3i lo = bin(b.min()), hi = bin(b.max());
-      for (int x = lo.x(); x <= hi.x(); ++x)
-        for (int y = lo.y(); y <= hi.y(); ++y)
-          for (int z = lo.z(); z <= hi.z(); ++z) f(bins[static_cast<size_t>((x * g + y) * g + z)]);
-    };
-    for (uint32_t k = 0; k < fill.size(); ++k) for_bins(fill[k].box, [&](auto& b) { b.push_back(k); });
+    if (fill.empty()) return;
     std::vector<uint32_t> seen(fill.size(), 0);
     uint32_t stamp = 0;
-    for (size_t i = 0; i < affected.size();) {
-      const uint32_t r = affected[i].ray;
-      double t0 = 1.0, t1 = 0.0;
-      for (; i < affected.size() && affected[i].ray == r; ++i) {
-        t0 = std::min(t0, affected[i].t0);
-        t1 = std::max(t1, affected[i].t1);
+    uint32_t r = 0;
+    const RayRecord* ray = nullptr;
+    // Decides one new cell for the ray; false if the exact test says the walk was wrong.
+    auto decide = [&](uint32_t k, bool walked, const Ends& v) {
+      if (seen[k] == stamp) return true;
+      seen[k] = stamp;
+      Fill& f = fill[k];
+      if (!crosses(f.cell, *ray, f.tetra, v)) return !walked;
+      if (f.cell->info().rays.empty()) touched.push_back(f.cell);
+      f.cell->info().rays.push_back(r);   // rays come in ascending order: lists stay sorted
+      return true;
+    };
+    auto in_hole = [&](Cell c) { return !dt.is_infinite(c) && c->info().refill == refill_id; };
+    // The walk from the point at s, both ways; false where it cannot be trusted.
+    auto walk_stretch = [&](double s, double t0, double t1) {
+      // The new cell that holds q well inside (q is inside the hole: one of them does).
+      const Eigen::Vector3d q = ray->origin + s * (ray->end - ray->origin);
+      uint32_t start = 0;
+      for (; start < fill.size(); ++start) {
+        const Fill& f = fill[start];
+        if (!f.box.contains(q)) continue;
+        int inside = 0;
+        for (int i = 0; i < 4; ++i) {
+          const double v = f.tetra.value(i, q);
+          if (v < -f.tetra.eps[i]) break;
+          if (v <= f.tetra.eps[i]) return false;   // on a face: too close to call
+          ++inside;
+        }
+        if (inside == 4) break;
       }
-      const RayRecord& ray = rays[r];
-      if (!ray.alive) continue;
-      // The hole holds only the part of the ray that crossed the cells that went: cells
-      // whose boxes miss that part's box (widened well past rounding) are not crossed.
-      const Eigen::Vector3d d = ray.end - ray.origin;
-      Eigen::AlignedBox3d part(ray.origin + std::max(0.0, t0 - 1e-4) * d);
-      part.extend(ray.origin + std::min(1.0, t1 + 1e-4) * d);
+      if (start == fill.size()) return false;
+      for (bool forward : {true, false}) {
+        uint32_t k = start;
+        for (size_t steps = 0;; ++steps) {
+          const Tetra& t = fill[k].tetra;
+          const Ends v(t, ray->origin, ray->end);
+          if (steps > fill.size() || !decide(k, true, v)) return false;
+          // A cell with the ray's end as a vertex holds the rest of it (it is convex).
+          if (forward && std::find(t.ids.begin(), t.ids.end(), ray->point) != t.ids.end()) break;
+          const Step x = step(t, v, forward);
+          if (x.face < 0 || !x.sure) return false;
+          if (forward && x.s > 1 + x.err) return false;   // the end inside a cell: rounding went wrong
+          if (!forward && std::abs(x.s) <= x.err) return false;   // the origin on a face: too close to call
+          if (!forward && x.s < 0) break;   // entered before the origin: the origin is inside
+          const Cell next = fill[k].cell->neighbor(x.face);
+          if (!in_hole(next)) {
+            // Out of the hole: it must be where the cells that went said the ray leaves it.
+            if (forward ? x.s < t1 - 1e-6 : x.s > t0 + 1e-6) return false;
+            break;
+          }
+          k = next->info().fill;
+        }
+      }
+      return true;
+    };
+    // The stretch tested against every new cell whose box meets it.
+    auto test_stretch = [&](double t0, double t1) {
+      const Eigen::Vector3d d = ray->end - ray->origin;
+      Eigen::AlignedBox3d part(ray->origin + std::max(0.0, t0 - 1e-4) * d);
+      part.extend(ray->origin + std::min(1.0, t1 + 1e-4) * d);
       part.min().array() -= 1e-6;
       part.max().array() += 1e-6;
-      if (!all.intersects(part)) continue;
+      if (!all.intersects(part)) return;
+      for (uint32_t k = 0; k < fill.size(); ++k)
+        if (fill[k].box.intersects(part)) decide(k, false, Ends(fill[k].tetra, ray->origin, ray->end));
+    };
+    for (size_t i = 0; i < affected.size();) {
+      r = affected[i].ray;
+      ray = &rays[r];
       ++stamp;
-      for_bins(part, [&](const std::vector<uint32_t>& b) {
-        for (uint32_t k : b) {
-          if (seen[k] == stamp) continue;
-          seen[k] = stamp;
-          auto& [c, t, box] = fill[k];
-          if (!box.intersects(part) || !crosses(c, ray, &t)) continue;
-          if (c->info().rays.empty()) touched.push_back(c);
-          c->info().rays.push_back(r);   // rays come in ascending order: lists stay sorted
+      while (i < affected.size() && affected[i].ray == r) {
+        // One stretch: the parts in the cells that went that meet end to end. The walk
+        // starts from the middle of its longest part, well inside the hole.
+        double t0 = affected[i].t0, t1 = affected[i].t1, mid = 0.5 * (t0 + t1), longest = t1 - t0;
+        bool whole = affected[i].whole;
+        for (++i; i < affected.size() && affected[i].ray == r && affected[i].t0 <= t1 + 1e-9; ++i) {
+          t1 = std::max(t1, affected[i].t1);
+          whole |= affected[i].whole;
+          if (affected[i].t1 - affected[i].t0 > longest)
+            longest = affected[i].t1 - affected[i].t0, mid = 0.5 * (affected[i].t0 + affected[i].t1);
         }
-      });
+        if (!ray->alive) continue;
+        if (whole || longest < 1e-9 || !walk_stretch(mid, t0, t1)) {
+          ++counters.refill_searches;
+          test_stretch(t0, t1);
+        }
+      }
     }
   }
 
@@ -656,6 +826,7 @@ Carver Carver::rebuilt() const {
   const auto& m = *impl_;
   Carver out(m.volume);
   auto& o = *out.impl_;
+  o.reference = true;   // so the tests compare our walks with CGAL's, not with themselves
   // All points at once (CGAL sorts them spatially), then every live ray walked once.
   std::vector<std::pair<Point, uint32_t>> pts;
   for (const auto& [id, rec] : m.points) pts.emplace_back(rec.vertex->point(), id);

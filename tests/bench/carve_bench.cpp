@@ -61,6 +61,8 @@ int main(int argc, char** argv) {
     fmt::print("seed {}: {} keyframes, {} points, {} rays, {} cells ({} carved), {} facets\n", seed, w.events.size(),
                c.counters().points, c.counters().rays, c.counters().cells, c.counters().carved_cells,
                c.counters().facets);
+    fmt::print("  {} ray-cell tests done exactly, {} rays searched cell by cell, {} stretches in holes tested cell by cell\n",
+               c.counters().unsure_crossings, c.counters().degenerate_walks, c.counters().refill_searches);
     for (size_t n : {1000u, 5000u, 20000u}) {
       std::vector<double> win, wk, st, share;
       for (size_t i = 0; i < events.size(); ++i)

@@ -82,6 +82,26 @@ TEST_F(CarveWorkload, IncrementalEqualsTheBatchRebuildAfterAddsMovesAndRemovals)
   EXPECT_EQ(facets(c.mesh()), facets(batch.mesh()));
 }
 
+// Another seed, and moves of 2 cm: holes of many cells, rays crossing several of them.
+TEST(Carve, IncrementalEqualsTheBatchRebuildAfterLargeMoves) {
+  const auto w = test::make_carving_workload(2, 30);
+  Carver c(bench_volume());
+  apply(c, w, 0, 30);
+  std::mt19937 rng(5);
+  std::vector<uint32_t> ids;
+  for (const auto& e : w.events) ids.insert(ids.end(), e.new_points.begin(), e.new_points.end());
+  std::shuffle(ids.begin(), ids.end(), rng);
+  std::normal_distribution<double> n(0, 0.02 / std::sqrt(3.0));
+  for (size_t i = 0; i < 40; ++i) ASSERT_TRUE(c.move_point(ids[i], w.points[ids[i]] + Eigen::Vector3d(n(rng), n(rng), n(rng))));
+  for (size_t i = 40; i < 60; ++i) ASSERT_TRUE(c.remove_point(ids[i]));
+  const Carver batch = c.rebuilt();
+  ASSERT_GT(c.counters().carved_cells, 500u);
+  EXPECT_EQ(c.carved_cells(), batch.carved_cells());
+  EXPECT_EQ(facets(c.mesh()), facets(batch.mesh()));
+  // Nearly all of it by the walks, not by the searches that stand in where one is unsure.
+  EXPECT_LT(c.counters().refill_searches, c.counters().rays / 100);
+}
+
 TEST_F(CarveWorkload, TheSurfaceIsWithinTwoCentimetresOfTheTruth) {
   Carver c(bench_volume());
   apply(c, *w, 0, 60);

@@ -28,8 +28,8 @@ namespace {
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 struct CellInfo {
   std::vector<uint32_t> rays;   // the rays that cross this cell
-  uint32_t refill = 0;          // the refill that made it, and its index there (which cells a walk may enter)
-  uint32_t fill = 0;
+  uint32_t refill = 0;          // the refill that made it (a walk stays in the hole's new cells)
+  uint32_t fill = 0;            // its index there
   uint8_t listed = 0;           // bit i: facet i is in the surface map (spares a lookup per facet)
 };
 using Vb = CGAL::Triangulation_vertex_base_with_info_3<uint32_t, K>;
@@ -470,28 +470,29 @@ struct Carver::Impl {
     bool sure;
     double err = 0.0;   // bound on the rounding of s
   };
-  static Step step(const Tetra& t, const Ends& v, bool forward) {
-    Step best{forward ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity(), -1, true};
-    double best_err = 0.0;
-    double runner = best.s, runner_err = 0.0;
+  [[gnu::always_inline]] static Step step(const Tetra& t, const Ends& v, bool forward) {
+    const double far = forward ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+    double x[4], err[4];
+    bool sure = true;
+    int best = -1;
     for (int i = 0; i < 4; ++i) {
       const double f0 = v.a[i], f1 = v.b[i], df = f1 - f0, eps = t.eps[i];
+      x[i] = far;   // not a face it may leave by
+      err[i] = 0.0;
       if (std::abs(df) <= 2 * eps) {
-        if (std::min(f0, f1) <= eps) best.sure = false;   // along a face it may leave by
+        if (std::min(f0, f1) <= eps) sure = false;   // along a face it may leave by
         continue;
       }
       if (forward ? df > 0 : df < 0) continue;   // a face it moves away from
-      const double x = f0 / -df, err = 2 * eps / std::abs(df) + 1e-12;
-      if (forward ? x < best.s : x > best.s) {
-        runner = best.s, runner_err = best_err;
-        best = {x, i, best.sure}, best_err = err;
-      } else if (forward ? x < runner : x > runner) {
-        runner = x, runner_err = err;
-      }
+      x[i] = f0 / -df, err[i] = 2 * eps / std::abs(df) + 1e-12;
+      if (best < 0 || (forward ? x[i] < x[best] : x[i] > x[best])) best = i;
     }
-    if (std::isfinite(runner) && std::abs(runner - best.s) <= best_err + runner_err) best.sure = false;
-    best.err = best_err;
-    return best;
+    if (best < 0) return {far, -1, false};
+    // Certain only if no other face's range, by its own bound, reaches the best one's.
+    for (int i = 0; i < 4; ++i)
+      if (i != best && (forward ? x[i] - err[i] <= x[best] + err[best] : x[i] + err[i] >= x[best] - err[best]))
+        sure = false;
+    return {x[best], best, sure, err[best]};
   }
 
   // Puts each live ray of `affected` (those that crossed the cells that went) into the new
@@ -518,7 +519,10 @@ struct Carver::Impl {
       }
       std::sort(distinct.begin(), distinct.end());
       uint32_t at = 0;
-      for (uint32_t r : distinct) std::exchange(ray_slot[r].second, at += ray_slot[r].second);   // now: the end of its run
+      for (uint32_t r : distinct) {
+        at += ray_slot[r].second;
+        ray_slot[r].second = at;   // now: the end of its run
+      }
       std::vector<Affected> sorted_parts(affected.size());
       for (auto it = affected.rbegin(); it != affected.rend(); ++it) sorted_parts[--ray_slot[it->ray].second] = *it;
       for (size_t i = 0; i < sorted_parts.size();) {
@@ -549,41 +553,90 @@ struct Carver::Impl {
       fill.push_back(f);
     }
     if (fill.empty()) return;
+    // A big hole (a point far from the others: hundreds of cells, thousands of rays) is
+    // binned in a grid, so that finding a walk's first cell and a search look only near it.
+    const int g = fill.size() > 64 ? std::clamp(static_cast<int>(std::cbrt(static_cast<double>(fill.size()) / 4.0)), 1, 16) : 1;
+    const Eigen::Array3d bin_size = (all.sizes().array() / g).max(1e-12);
+    auto bin = [&](const Eigen::Vector3d& p) {
+      return ((p - all.min()).array() / bin_size).floor().max(0.0).min(g - 1.0).cast<int>().eval();
+    };
+    std::vector<std::vector<uint32_t>> bins(g > 1 ? static_cast<size_t>(g * g * g) : 0);
+    auto for_near = [&](const Eigen::AlignedBox3d& box, auto&& f) {   // f(k) true: stop
+      if (g == 1) {
+        for (uint32_t k = 0; k < fill.size(); ++k)
+          if (fill[k].box.intersects(box) && f(k)) return;
+        return;
+      }
+      const Eigen::Array3i lo = bin(box.min()), hi = bin(box.max());
+      for (int x = lo.x(); x <= hi.x(); ++x)
+        for (int y = lo.y(); y <= hi.y(); ++y)
+          for (int z = lo.z(); z <= hi.z(); ++z)
+            for (uint32_t k : bins[static_cast<size_t>((x * g + y) * g + z)])
+              if (fill[k].box.intersects(box) && f(k)) return;
+    };
+    for (uint32_t k = 0; g > 1 && k < fill.size(); ++k) {
+      const Eigen::Array3i lo = bin(fill[k].box.min()), hi = bin(fill[k].box.max());
+      for (int x = lo.x(); x <= hi.x(); ++x)
+        for (int y = lo.y(); y <= hi.y(); ++y)
+          for (int z = lo.z(); z <= hi.z(); ++z) bins[static_cast<size_t>((x * g + y) * g + z)].push_back(k);
+    }
     std::vector<uint32_t> seen(fill.size(), 0);
+    std::vector<uint8_t> crossed(fill.size(), 0);
     uint32_t stamp = 0;
     uint32_t r = 0;
     const RayRecord* ray = nullptr;
-    // Decides one new cell for the ray; false if the exact test says the walk was wrong.
+    // Decides one new cell for the ray (once per ray); false if the exact test says the walk
+    // that got there was wrong.
     auto decide = [&](uint32_t k, bool walked, const Ends& v) {
-      if (seen[k] == stamp) return true;
+      if (seen[k] == stamp) return !walked || crossed[k];
       seen[k] = stamp;
       Fill& f = fill[k];
-      if (!crosses(f.cell, *ray, f.tetra, v)) return !walked;
+      crossed[k] = crosses(f.cell, *ray, f.tetra, v);
+      if (!crossed[k]) return !walked;
       if (f.cell->info().rays.empty()) touched.push_back(f.cell);
       f.cell->info().rays.push_back(r);   // rays come in ascending order: lists stay sorted
       return true;
     };
     auto in_hole = [&](Cell c) { return !dt.is_infinite(c) && c->info().refill == refill_id; };
-    // The walk from the point at s, both ways; false where it cannot be trusted.
+    // The stretch [t0, t1] tested against every new cell whose box meets it, widened by
+    // `pad` (of the ray's length) and `pad_m` (metres): well past the rounding of its ends.
+    auto test_stretch = [&](double t0, double t1, double pad, double pad_m) {
+      const Eigen::Vector3d d = ray->end - ray->origin;
+      Eigen::AlignedBox3d part(ray->origin + std::max(0.0, t0 - pad) * d);
+      part.extend(ray->origin + std::min(1.0, t1 + pad) * d);
+      part.min().array() -= pad_m;
+      part.max().array() += pad_m;
+      if (!all.intersects(part)) return;
+      for_near(part, [&](uint32_t k) {
+        if (seen[k] != stamp) decide(k, false, Ends(fill[k].tetra, ray->origin, ray->end));
+        return false;
+      });
+    };
+    // The walk from the point at s, both ways; false where it cannot be trusted. Where it
+    // leaves the hole short of the stretch's ends (rounding, or the ray out and back in
+    // past a reflex edge) the rest of the stretch is searched.
     auto walk_stretch = [&](double s, double t0, double t1) {
       // The new cell that holds q well inside (q is inside the hole: one of them does).
       const Eigen::Vector3d q = ray->origin + s * (ray->end - ray->origin);
-      uint32_t start = 0;
-      for (; start < fill.size(); ++start) {
-        const Fill& f = fill[start];
-        if (!f.box.contains(q)) continue;
-        int inside = 0;
+      std::optional<uint32_t> start;
+      bool doubt = false;
+      for_near(Eigen::AlignedBox3d(q, q), [&](uint32_t k) {
+        const Tetra& t = fill[k].tetra;
         for (int i = 0; i < 4; ++i) {
-          const double v = f.tetra.value(i, q);
-          if (v < -f.tetra.eps[i]) break;
-          if (v <= f.tetra.eps[i]) return false;   // on a face: too close to call
-          ++inside;
+          const double v = t.value(i, q);
+          if (v < -t.eps[i]) return false;   // outside by this face
+          if (v <= t.eps[i]) doubt = true;   // on a face, or too close to call
         }
-        if (inside == 4) break;
-      }
-      if (start == fill.size()) return false;
+        if (!doubt) start = k;
+        return true;
+      });
+      if (!start) return false;
+      struct Rest {
+        double t0, t1, pad;
+      } rest[2];
+      int rests = 0;
       for (bool forward : {true, false}) {
-        uint32_t k = start;
+        uint32_t k = *start;
         for (size_t steps = 0;; ++steps) {
           const Tetra& t = fill[k].tetra;
           const Ends v(t, ray->origin, ray->end);
@@ -597,25 +650,17 @@ struct Carver::Impl {
           if (!forward && x.s < 0) break;   // entered before the origin: the origin is inside
           const Cell next = fill[k].cell->neighbor(x.face);
           if (!in_hole(next)) {
-            // Out of the hole: it must be where the cells that went said the ray leaves it.
-            if (forward ? x.s < t1 - 1e-6 : x.s > t0 + 1e-6) return false;
+            // Short of the stretch's end (its parts' rounding, or the ray out and back in past
+            // a reflex edge of the hole): the rest is searched.
+            if (forward && x.s < t1) rest[rests++] = {x.s, t1, x.err + 1e-9};
+            if (!forward && x.s > t0) rest[rests++] = {t0, x.s, x.err + 1e-9};
             break;
           }
           k = next->info().fill;
         }
       }
+      for (int j = 0; j < rests; ++j) test_stretch(rest[j].t0, rest[j].t1, rest[j].pad, 1e-9);
       return true;
-    };
-    // The stretch tested against every new cell whose box meets it.
-    auto test_stretch = [&](double t0, double t1) {
-      const Eigen::Vector3d d = ray->end - ray->origin;
-      Eigen::AlignedBox3d part(ray->origin + std::max(0.0, t0 - 1e-4) * d);
-      part.extend(ray->origin + std::min(1.0, t1 + 1e-4) * d);
-      part.min().array() -= 1e-6;
-      part.max().array() += 1e-6;
-      if (!all.intersects(part)) return;
-      for (uint32_t k = 0; k < fill.size(); ++k)
-        if (fill[k].box.intersects(part)) decide(k, false, Ends(fill[k].tetra, ray->origin, ray->end));
     };
     for (size_t i = 0; i < affected.size();) {
       r = affected[i].ray;
@@ -635,7 +680,7 @@ struct Carver::Impl {
         if (!ray->alive) continue;
         if (whole || longest < 1e-9 || !walk_stretch(mid, t0, t1)) {
           ++counters.refill_searches;
-          test_stretch(t0, t1);
+          test_stretch(t0, t1, 1e-4, 1e-6);
         }
       }
     }
@@ -842,6 +887,7 @@ Carver Carver::rebuilt() const {
     o.walk(r, changed, Impl::Walk::First);
   }
   for (Cell c : o.dt.finite_cell_handles()) o.refresh_facets(c);
+  o.reference = false;   // from here on a carver like any other
   o.log.clear();
   o.version = 1;
   o.log_start = 1;

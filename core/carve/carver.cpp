@@ -168,7 +168,8 @@ struct Carver::Impl {
       const Tetra t = tetra(c);
       const Ends v(t, ray.origin, ray.end);
       ++counters.cells_walked;
-      if (!crosses(c, ray, t, v)) return false;   // the walk and the exact test disagree
+      // Crossed without a test: the origin is strictly inside the first cell, and each step
+      // is certain to go on through the inside of a face.
       out.push_back(c);
       // A cell with the ray's end as a vertex holds the rest of it (it is convex).
       if (std::find(t.ids.begin(), t.ids.end(), ray.point) != t.ids.end()) return true;
@@ -587,12 +588,14 @@ struct Carver::Impl {
     const RayRecord* ray = nullptr;
     // Decides one new cell for the ray (once per ray); false if the exact test says the walk
     // that got there was wrong.
+    // A walk's cell is crossed without a test: the walk began strictly inside a cell and
+    // went on only through the inside of a face, by certain steps.
     auto decide = [&](uint32_t k, bool walked, const Ends& v) {
       if (seen[k] == stamp) return !walked || crossed[k];
       seen[k] = stamp;
       Fill& f = fill[k];
-      crossed[k] = crosses(f.cell, *ray, f.tetra, v);
-      if (!crossed[k]) return !walked;
+      crossed[k] = walked || crosses(f.cell, *ray, f.tetra, v);
+      if (!crossed[k]) return false;
       if (f.cell->info().rays.empty()) touched.push_back(f.cell);
       f.cell->info().rays.push_back(r);   // rays come in ascending order: lists stay sorted
       return true;

@@ -258,20 +258,23 @@ int main(int argc, char** argv) {
       std::vector<std::pair<TimePoint, geo::Pose>> arrived;
       {
         std::lock_guard lock(op_mutex);
-        op.receive();
-        arrived = op.take_frame_poses();
+        op.take_messages();
       }
-      (*pipeline)->note_frames(arrived);
-      // Keyframe images decoded, the model rebuilt: not under the lock the master thread needs.
+      // Frames and keyframe images decoded, the model rebuilt: not under the lock the master
+      // thread needs every millisecond.
+      op.decode_frames();
       op.apply_model_updates();
       model = op.model();             // immutable: an update replaces it
       {
         std::lock_guard lock(op_mutex);
+        op.publish_frames();
+        arrived = op.take_frame_poses();
         newest = op.newest_frame();   // shares the pixels: a newer frame gets a new buffer
         desired = op.desired();       // the pose the operator wants now, as late as possible
         sampled = op.last_master_time();
         up = op.link_up();
       }
+      (*pipeline)->note_frames(arrived);
       if (up && !op_anchored_reported && clock.now() - start > std::chrono::seconds(2)) {
         bool anchored;
         {

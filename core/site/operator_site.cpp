@@ -89,6 +89,12 @@ void OperatorSite::send_command() {
 }
 
 void OperatorSite::receive() {
+  take_messages();
+  decode_frames();
+  publish_frames();
+}
+
+void OperatorSite::take_messages() {
   for (auto& e : link_.receive()) {
     // A restarted remote: its clock and its camera's numbering start again.
     if (e.has_hello_reply() && e.session() != remote_session_) {
@@ -138,34 +144,69 @@ void OperatorSite::receive() {
       anchor_epoch_ = link_.link_epoch();
     }
     if (!e.has_frame()) continue;
+    std::lock_guard lock(frames_mutex_);
+    queued_frames_.emplace_back(remote_session_, std::move(e));
+  }
+}
+
+void OperatorSite::decode_frames() {
+  std::vector<std::pair<uint64_t, link::msg::Envelope>> queued;
+  {
+    std::lock_guard lock(frames_mutex_);
+    queued.swap(queued_frames_);
+  }
+  std::vector<DecodedFrame> decoded;
+  for (auto& [session, e] : queued) {
     const auto& f = e.frame();
+    DecodedFrame d{session, std::nullopt, {}};
     const geo::CameraIntrinsics k = link::from_msg(f.intrinsics());
     if (!link::is_plausible_camera(k)) {
-      ++counters_.frames_rejected;
-      last_error_ = fmt::format("frame {}: implausible intrinsics", f.sequence());
-      continue;
+      d.error = fmt::format("frame {}: implausible intrinsics", f.sequence());
+    } else if (auto px = link::frame_pixels(f, pixels_); !px) {
+      d.error = px.error();
+    } else {
+      predict::ReceivedFrame r;
+      r.rgb.create(k.height, k.width, CV_8UC3);
+      std::memcpy(r.rgb.data, pixels_.data(), pixels_.size());
+      r.intrinsics = k;
+      r.T_world_camera = link::from_msg(f.camera_pose());
+      r.capture_time = link::from_ns(f.capture_time_ns());
+      r.sequence = f.sequence();
+      d.frame = std::move(r);
     }
-    if (auto px = link::frame_pixels(f, pixels_); !px) {
-      ++counters_.frames_rejected;
-      last_error_ = px.error();
-      continue;
-    }
-    // Newer means captured later: a restarted camera starts its sequence again.
-    if (newest_ && link::from_ns(f.capture_time_ns()) <= newest_->capture_time) {
+    decoded.push_back(std::move(d));
+  }
+  std::lock_guard lock(frames_mutex_);
+  for (auto& d : decoded) decoded_frames_.push_back(std::move(d));
+}
+
+void OperatorSite::publish_frames() {
+  std::vector<DecodedFrame> decoded;
+  {
+    std::lock_guard lock(frames_mutex_);
+    decoded.swap(decoded_frames_);
+  }
+  for (auto& d : decoded) {
+    if (d.session != 0 && d.session != remote_session_) {   // from before the remote restarted
       ++counters_.stale_frames;
       continue;
     }
-    predict::ReceivedFrame r;
-    r.rgb.create(k.height, k.width, CV_8UC3);
-    std::memcpy(r.rgb.data, pixels_.data(), pixels_.size());
-    r.intrinsics = k;
-    r.T_world_camera = link::from_msg(f.camera_pose());
-    r.capture_time = link::from_ns(f.capture_time_ns());
-    if (const auto local = link_.peer_to_local_ns(f.capture_time_ns())) r.local_capture_time = link::from_ns(*local);
-    r.sequence = f.sequence();
-    frame_poses_.emplace_back(r.capture_time, r.T_world_camera);
+    if (!d.frame) {
+      ++counters_.frames_rejected;
+      last_error_ = std::move(d.error);
+      continue;
+    }
+    // Newer means captured later: a restarted camera starts its sequence again.
+    if (newest_ && d.frame->capture_time <= newest_->capture_time) {
+      ++counters_.stale_frames;
+      continue;
+    }
+    // The link's clock estimate is read here, under the caller's lock, as the link wants.
+    if (const auto local = link_.peer_to_local_ns(link::to_ns(d.frame->capture_time)))
+      d.frame->local_capture_time = link::from_ns(*local);
+    frame_poses_.emplace_back(d.frame->capture_time, d.frame->T_world_camera);
     if (frame_poses_.size() > 1024) frame_poses_.erase(frame_poses_.begin());   // nobody takes them
-    newest_ = std::move(r);
+    newest_ = std::move(d.frame);
     ++counters_.frames_received;
   }
 }

@@ -62,8 +62,16 @@ class OperatorSite {
   // Reads every master report that is due; call at the master's rate.
   void master_tick();
   void send_command();
-  // Takes what the link delivered. Model updates are only queued here (cheap).
+  // Takes what the link delivered and decodes its frames: take_messages(), decode_frames(),
+  // publish_frames() in one, for a caller with one thread.
   void receive();
+  // The same in three steps, so that a console whose master thread shares this site's lock
+  // decodes frames (milliseconds each) without holding it: take_messages() and
+  // publish_frames() under the lock, decode_frames() (like apply_model_updates()) outside.
+  // Model updates and frames are only queued by take_messages() (cheap).
+  void take_messages();
+  void decode_frames();
+  void publish_frames();
   // Applies the queued model updates (decoding keyframe images, rebuilding the model: some
   // milliseconds), and asks for a snapshot when the model cannot follow. Safe to call on
   // another thread than master_tick() and without the lock that guards the rest.
@@ -122,6 +130,15 @@ class OperatorSite {
   uint64_t remote_session_ = 0;
   bool anchored_ = false;   // teleop starts from the arm's reported pose, after every (re)connection
   uint64_t anchor_epoch_ = 0;
+  // Frames between take_messages() and publish_frames(): as they came, then decoded.
+  struct DecodedFrame {
+    uint64_t session = 0;   // the remote's, when it came: one from before a restart is dropped
+    std::optional<predict::ReceivedFrame> frame;
+    std::string error;      // why it was rejected
+  };
+  std::mutex frames_mutex_;
+  std::vector<std::pair<uint64_t, link::msg::Envelope>> queued_frames_;
+  std::vector<DecodedFrame> decoded_frames_;
   mutable std::mutex model_mutex_;   // the replica and what belongs to it
   std::vector<link::msg::ModelUpdate> pending_model_;
   bool clear_model_ = false;

@@ -11,6 +11,8 @@
 #include <optional>
 #include <numbers>
 
+#include "core/link/codec.h"
+#include "core/link/frame_codec.h"
 #include "core/link/sim_link.h"
 #include "core/site/model_sync.h"
 #include "core/site/operator_site.h"
@@ -141,6 +143,64 @@ TEST(MasterOverHid, TheRemotesCountersAreKeptOnlyUnderItsOwnNamesAndWithinBounds
   for (const auto& [name, v] : r->counters) EXPECT_TRUE(name.starts_with("arm.") || name.starts_with("remote.")) << name;
   EXPECT_EQ(rig.op.counters().bad_remote_counters, 3u + (400 - (site::RemoteReport::kMaxCounters - 1)));
   EXPECT_LE(r->last_error.size(), 512u);
+}
+
+// pd-console decodes frames without the lock its master thread takes every millisecond:
+// queued by take_messages(), decoded by decode_frames(), seen only after publish_frames();
+// a frame queued before the remote restarted is dropped, a bad one counted.
+TEST(MasterOverHid, FramesAreDecodedApartFromTheSitesLockAndOnesFromBeforeARestartAreDropped) {
+  PhantomRig rig;
+  const auto k = geo::CameraIntrinsics::elbow_camera(64, 48);
+  auto send = [&](auto&& fill) {
+    link::msg::Envelope e;
+    fill(e);
+    rig.link.remote_end().send(e);
+    for (int i = 0; i < 400; ++i) {   // past the simulated link's delay
+      rig.clock.advance_to(rig.clock.now() + kMs);
+      rig.op.take_messages();
+    }
+  };
+  auto hello = [&](uint64_t session) {
+    send([&](link::msg::Envelope& e) {
+      e.set_session(session);
+      e.mutable_hello_reply()->set_program("remote");
+    });
+  };
+  auto frame = [&](uint64_t seq, uint8_t grey, bool plausible = true) {
+    send([&](link::msg::Envelope& e) {
+      auto* f = e.mutable_frame();
+      f->set_sequence(seq);
+      f->set_capture_time_ns(link::to_ns(rig.clock.now()));
+      geo::CameraIntrinsics ki = k;
+      if (!plausible) ki.fx = -1;
+      *f->mutable_intrinsics() = link::to_msg(ki);
+      *f->mutable_camera_pose() = link::to_msg(camera_home());
+      const std::vector<uint8_t> rgb(static_cast<size_t>(k.width * k.height * 3), grey);
+      ASSERT_TRUE(link::set_frame_pixels(*f, rgb, k.width, k.height, 90));
+    });
+  };
+  hello(7);
+  frame(1, 100);
+  EXPECT_FALSE(rig.op.newest_frame()) << "queued only";
+  rig.op.decode_frames();
+  EXPECT_FALSE(rig.op.newest_frame()) << "decoded, not yet published";
+  rig.op.publish_frames();
+  ASSERT_TRUE(rig.op.newest_frame());
+  EXPECT_EQ(rig.op.newest_frame()->sequence, 1u);
+  EXPECT_NEAR(rig.op.newest_frame()->rgb.at<cv::Vec3b>(10, 10)[1], 100, 3);
+  // Queued before the remote restarted, published after: dropped.
+  frame(2, 150);
+  hello(8);
+  frame(1, 200);   // the restarted camera counts from 1 again
+  frame(2, 0, false);
+  rig.op.decode_frames();
+  rig.op.publish_frames();
+  ASSERT_TRUE(rig.op.newest_frame());
+  EXPECT_NEAR(rig.op.newest_frame()->rgb.at<cv::Vec3b>(10, 10)[1], 200, 3) << "the restarted remote's frame";
+  EXPECT_EQ(rig.op.counters().frames_received, 2u);
+  EXPECT_EQ(rig.op.counters().stale_frames, 1u);
+  EXPECT_EQ(rig.op.counters().frames_rejected, 1u);
+  EXPECT_NE(rig.op.last_error().find("implausible intrinsics"), std::string::npos) << rig.op.last_error();
 }
 
 TEST(MasterOverHid, ThePhantomUnplugsAndReturnsWithoutAPoseJump) {

@@ -106,6 +106,10 @@ add_test(NAME pd_mockd_cli_needs_a_bus COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARG
   -DARGS= -DEXPECT_RC=2 -DEXPECT_TEXT=--bus -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_mockd_cli_bad_arm COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-mockd>
   -DARGS=--bus\;socketcan:vcan0\;--arm\;wam5 -DEXPECT_RC=2 -DEXPECT_TEXT=--arm -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_mockd_cli_bad_heartbeat COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-mockd>
+  -DARGS=--bus\;socketcan:vcan0\;--heartbeat-ms\;0 -DEXPECT_RC=2 -DEXPECT_TEXT=--heartbeat-ms -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME pd_mockd_help COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-mockd>
+  -DARGS=--help -DEXPECT_RC=0 -DEXPECT_STDOUT=--heartbeat-ms -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_mockd_missing_interface COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-mockd>
   -DARGS=--bus\;socketcan:pdnocan0 -DEXPECT_RC=1 -DEXPECT_TEXT=pdnocan0 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_diag_cli_unknown_tool COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>

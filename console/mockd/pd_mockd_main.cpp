@@ -2,6 +2,7 @@
 // interface, as its own process, so that the real driver in another process (pd-remote, the
 // kernel tests, pd-diag wam) talks to it through SocketCAN exactly as to the arm on the rig.
 //   pd-mockd --bus socketcan:IFACE [--arm wam4|wam7] [--duration S] [--activate-after S]
+//            [--heartbeat-ms MS]
 // The simulated pendant's Shift-Activate (motor power on, as the person at the rig presses it)
 // comes --activate-after seconds after start, or whenever pd-mockd gets SIGUSR1.
 #include <atomic>
@@ -23,6 +24,8 @@ int main(int argc, char** argv) {
   using namespace pd;
   std::string bus_spec, arm = "wam4";
   double duration = 0, activate_after = -1;
+  bool help = false;
+  double heartbeat_ms = std::chrono::duration<double, std::milli>(mocks::SimSafetySpec{}.heartbeat_timeout).count();
   const std::vector<cli::Flag> flags = {
       {"bus", true, "socketcan:IFACE", [&](const std::string& v) -> std::expected<void, std::string> {
          if (!v.starts_with("socketcan:") || v.size() <= 10) return std::unexpected(std::string("expected socketcan:IFACE"));
@@ -42,12 +45,23 @@ int main(int argc, char** argv) {
        }},
       cli::number_flag("activate-after", "press Shift-Activate on the simulated pendant this many seconds after start "
                        "(default: never; SIGUSR1 presses it too)", activate_after, 0, 1e7),
+      cli::number_flag("heartbeat-ms", "the safety puck's heartbeat timeout: no position reply on the bus for this "
+                       "long and it cuts motor power (default 50; an emulated CPU needs more)", heartbeat_ms, 1, 10000),
+      cli::switch_flag("help", "this text", help),
   };
   // Before anything else: SIGUSR1's default action would end the process.
   std::signal(SIGUSR1, [](int) { g_activate = true; });
   if (auto r = cli::parse(argc, argv, flags); !r) {
     fmt::print(stderr, "pd-mockd: {}\n", r.error());
     return 2;
+  }
+  if (help) {
+    fmt::print("{}", cli::usage("pd-mockd",
+                                "The mock WAM (simulated pucks, safety puck and arm physics) on a real CAN interface,\n"
+                                "for pd-remote, pd-diag or the kernel tests in another process. SIGUSR1 presses\n"
+                                "Shift-Activate on its simulated pendant.",
+                                flags));
+    return 0;
   }
   if (bus_spec.empty()) {
     fmt::print(stderr, "pd-mockd: --bus: needed (socketcan:IFACE)\n");
@@ -60,7 +74,10 @@ int main(int argc, char** argv) {
     return 1;
   }
   SteadyClock clock;
-  mocks::SimArm sim(arm == "wam7" ? mocks::SimArmSpec::wam7() : mocks::SimArmSpec::wam4(), &clock, false);
+  mocks::SimArmSpec spec = arm == "wam7" ? mocks::SimArmSpec::wam7() : mocks::SimArmSpec::wam4();
+  if (spec.safety)
+    spec.safety->heartbeat_timeout = std::chrono::duration_cast<Duration>(std::chrono::duration<double, std::milli>(heartbeat_ms));
+  mocks::SimArm sim(spec, &clock, false);
   std::signal(SIGINT, [](int) { g_stop = true; });
   std::signal(SIGTERM, [](int) { g_stop = true; });
   std::thread timer;

@@ -63,9 +63,12 @@ TEST(PdRemoteOnRealBackends, TheConsoleSeesTheArmAndItsFramesMovesTheElbowCamera
   // No reconstruction: vivid's test pattern has nothing to map, and the emulated CPU is slow.
   { std::ofstream("/tmp/rig.json") << R"({"recon": {"enabled": false}})"; }
 
-  const pid_t mockd = spawn({"/tools/pd-mockd", "--bus", "socketcan:vcan0", "--arm", "wam4", "--duration", "300"},
+  // The emulated CPU keeps 60 Hz (the slowest the safety system allows), not the rig's 500,
+  // and its stalls under a loaded host run past the safety puck's 50 ms heartbeat (three
+  // cycles) now and then: the mock's safety puck waits 250 ms here.
+  const pid_t mockd = spawn({"/tools/pd-mockd", "--bus", "socketcan:vcan0", "--arm", "wam4", "--duration", "300",
+                             "--heartbeat-ms", "250"},
                             "/tmp/mockd.log");
-  // The emulated CPU keeps 60 Hz (the slowest the safety system allows), not the rig's 500.
   const pid_t remote = spawn({"/tools/pd-remote", "--key", "/tmp/remote.key", "--allow", "/tmp/console.pub", "--listen",
                               "tcp://127.0.0.1:5570", "--can", "vcan0", "--arm", "wam4", "--camera", camera,
                               "--control-hz", "60", "--config", "/tmp/rig.json", "--trace", "/tmp/trace.csv",

@@ -155,9 +155,9 @@ struct Carver::Impl {
   }
 
   // The cells a ray crosses by its own walk: from the cell holding its origin, out through
-  // the face it leaves by, each cell decided by the exact test, to the cell with its end as a
-  // vertex. False where the walk cannot be trusted (the origin on a face, the ray through an
-  // edge or a point, or along a face): then CGAL's traverser and the search below decide.
+  // the face it leaves by, to the cell with its end as a vertex. False where the walk cannot
+  // be trusted (the origin on a face, the ray through an edge or a point, or along a face):
+  // then CGAL's traverser, the exact test and the search below decide.
   bool walk_from_origin(const RayRecord& ray, std::vector<Cell>& out) {
     DT::Locate_type lt;
     int li, lj;
@@ -499,9 +499,9 @@ struct Carver::Impl {
   // Puts each live ray of `affected` (those that crossed the cells that went) into the new
   // `cells` that fill their hole and that it crosses. Each stretch of a ray inside the hole
   // is walked: the new cell holding a point of it is located, and the ray is followed from
-  // there, facet by facet, both ways until it leaves the hole; every cell met is decided by
-  // the exact test. Where the walk is not certain (the ray through an edge or a point of the
-  // hole, or along a face) the stretch is tested against every new cell near it instead.
+  // there, facet by facet, both ways until it leaves the hole. Where the walk is not certain
+  // (the ray through an edge or a point of the hole, or along a face) the stretch is tested
+  // against every new cell near it instead, each by the exact test.
   void refill(const std::vector<Cell>& cells, std::vector<Affected>& affected, std::vector<Cell>& touched) {
     // By ray, then by where each part starts. The distinct rays are found through a
     // per-ray slot, so only they are sorted (about a third of the parts), then each ray's
@@ -586,10 +586,10 @@ struct Carver::Impl {
     uint32_t stamp = 0;
     uint32_t r = 0;
     const RayRecord* ray = nullptr;
-    // Decides one new cell for the ray (once per ray); false if the exact test says the walk
-    // that got there was wrong.
-    // A walk's cell is crossed without a test: the walk began strictly inside a cell and
-    // went on only through the inside of a face, by certain steps.
+    // Decides one new cell for the ray, once: a walk's cell is crossed without a test (the
+    // walk began strictly inside a cell and went on only through the inside of a face, by
+    // certain steps), a search's by the exact test. False where a walk reaches a cell a
+    // search found not crossed: the walk cannot be trusted.
     auto decide = [&](uint32_t k, bool walked, const Ends& v) {
       if (seen[k] == stamp) return !walked || crossed[k];
       seen[k] = stamp;
@@ -622,16 +622,16 @@ struct Carver::Impl {
       // The new cell that holds q well inside (q is inside the hole: one of them does).
       const Eigen::Vector3d q = ray->origin + s * (ray->end - ray->origin);
       std::optional<uint32_t> start;
-      bool doubt = false;
       for_near(Eigen::AlignedBox3d(q, q), [&](uint32_t k) {
         const Tetra& t = fill[k].tetra;
+        bool near_face = false;
         for (int i = 0; i < 4; ++i) {
           const double v = t.value(i, q);
-          if (v < -t.eps[i]) return false;   // outside by this face
-          if (v <= t.eps[i]) doubt = true;   // on a face, or too close to call
+          if (v < -t.eps[i]) return false;        // outside by this face: not this cell
+          near_face |= v <= t.eps[i];             // on a face, or too close to call
         }
-        if (!doubt) start = k;
-        return true;
+        if (!near_face) start = k;
+        return true;   // this cell, or too close to tell which: done either way
       });
       if (!start) return false;
       struct Rest {

@@ -301,7 +301,6 @@ struct Carver::Impl {
     double n[4][3], w[4], eps[4];
     std::array<uint32_t, 4> ids;
     double value(int i, const Eigen::Vector3d& x) const { return n[i][0] * x.x() + n[i][1] * x.y() + n[i][2] * x.z() - w[i]; }
-    double slope(int i, const Eigen::Vector3d& d) const { return n[i][0] * d.x() + n[i][1] * d.y() + n[i][2] * d.z(); }
   };
   Tetra tetra(Cell c) const {
     std::array<Eigen::Vector3d, 4> p;
@@ -423,41 +422,41 @@ struct Carver::Impl {
     ++counters.unsure_crossings;
     return crosses_exactly(c, ray.origin, ray.end);
   }
-  // The part [t0, t1] of segment a-b inside the tetrahedron (empty: t0 > t1).
-  static std::pair<double, double> clip(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Tetra& t) {
-    double t0 = 0.0, t1 = 1.0;
-    const Eigen::Vector3d d = b - a;
-    for (int i = 0; i < 4; ++i) {
-      const double f0 = t.value(i, a), fd = t.slope(i, d);
-      if (std::abs(fd) < 1e-300) {
-        if (f0 < 0) return {1.0, 0.0};
-        continue;
-      }
-      const double x = -f0 / fd;
-      if (fd > 0) t0 = std::max(t0, x);
-      else t1 = std::min(t1, x);
-    }
-    return {t0, t1};
-  }
-
   // A ray that crossed a cell about to go, with the part of its segment inside that cell.
   struct Affected {
     uint32_t ray;
     double t0, t1;
     bool whole = false;   // the clip missed numerically: all of the ray
+    // Where it came into this cell, if certainly through the inside of a face on the
+    // boundary of the hole: the cell outside that face and the face's index there. After
+    // the event that cell's neighbour there is the new cell the ray enters the hole by.
+    Cell outside{};
+    int outside_facet = -1;
   };
-  void collect_rays(const std::vector<Cell>& cells, std::vector<Affected>& out) const {
+  void collect_rays(const std::vector<Cell>& cells, std::vector<Affected>& out) {
+    const uint32_t going = ++refills;   // marks the cells that go (their stamp is free now)
+    for (Cell c : cells) c->info().refill = going;
     for (Cell c : cells) {
       if (dt.is_infinite(c) || c->info().rays.empty()) continue;
       const Tetra t = tetra(c);
       for (uint32_t r : c->info().rays) {
         const RayRecord& ray = rays[r];
-        auto [t0, t1] = clip(ray.origin, ray.end, t);
-        if (t0 > t1 + 1e-9) {
+        const Ends v(t, ray.origin, ray.end);
+        const Step in = step(t, v, false);
+        double leaves = 1.0;   // where it leaves the cell: only a bound of the part, no face needed
+        for (int j = 0; j < 4; ++j)
+          if (v.b[j] < v.a[j]) leaves = std::min(leaves, v.a[j] / (v.a[j] - v.b[j]));
+        const double t0 = std::max(0.0, in.s), t1 = leaves;
+        if (in.face < 0 || t0 > t1 + 1e-9) {
           out.push_back({r, 0.0, 1.0, true});   // numerically missed: all of it
           continue;
         }
-        out.push_back({r, t0, t1});
+        Affected a{r, t0, t1};
+        if (in.sure && in.s > in.err) {
+          const Cell n = c->neighbor(in.face);
+          if (!dt.is_infinite(n) && n->info().refill != going) a.outside = n, a.outside_facet = n->index(c);
+        }
+        out.push_back(a);
       }
     }
   }
@@ -618,11 +617,17 @@ struct Carver::Impl {
     // The walk from the point at s, both ways; false where it cannot be trusted. Where it
     // leaves the hole short of the stretch's ends (rounding, or the ray out and back in
     // past a reflex edge) the rest of the stretch is searched.
-    auto walk_stretch = [&](double s, double t0, double t1) {
-      // The new cell that holds q well inside (q is inside the hole: one of them does).
-      const Eigen::Vector3d q = ray->origin + s * (ray->end - ray->origin);
+    auto walk_stretch = [&](const Affected& first, double s, double t0, double t1) {
+      // From where it came into the hole, if that is known for sure: forward only. Else from
+      // the new cell that holds q well inside (q is inside the hole: one of them does).
       std::optional<uint32_t> start;
-      for_near(Eigen::AlignedBox3d(q, q), [&](uint32_t k) {
+      bool both_ways = true;
+      if (first.outside_facet >= 0) {
+        const Cell entered = first.outside->neighbor(first.outside_facet);
+        if (in_hole(entered)) start = entered->info().fill, both_ways = false;
+      }
+      const Eigen::Vector3d q = ray->origin + s * (ray->end - ray->origin);
+      if (!start) for_near(Eigen::AlignedBox3d(q, q), [&](uint32_t k) {
         const Tetra& t = fill[k].tetra;
         bool near_face = false;
         for (int i = 0; i < 4; ++i) {
@@ -639,6 +644,7 @@ struct Carver::Impl {
       } rest[2];
       int rests = 0;
       for (bool forward : {true, false}) {
+        if (!forward && !both_ways) break;
         uint32_t k = *start;
         for (size_t steps = 0;; ++steps) {
           const Tetra& t = fill[k].tetra;
@@ -671,7 +677,8 @@ struct Carver::Impl {
       ++stamp;
       while (i < affected.size() && affected[i].ray == r) {
         // One stretch: the parts in the cells that went that meet end to end. The walk
-        // starts from the middle of its longest part, well inside the hole.
+        // starts where the first came into the hole, or from the middle of the longest part.
+        const Affected& first = affected[i];
         double t0 = affected[i].t0, t1 = affected[i].t1, mid = 0.5 * (t0 + t1), longest = t1 - t0;
         bool whole = affected[i].whole;
         for (++i; i < affected.size() && affected[i].ray == r && affected[i].t0 <= t1 + 1e-9; ++i) {
@@ -681,7 +688,7 @@ struct Carver::Impl {
             longest = affected[i].t1 - affected[i].t0, mid = 0.5 * (affected[i].t0 + affected[i].t1);
         }
         if (!ray->alive) continue;
-        if (whole || longest < 1e-9 || !walk_stretch(mid, t0, t1)) {
+        if (whole || longest < 1e-9 || !walk_stretch(first, mid, t0, t1)) {
           ++counters.refill_searches;
           test_stretch(t0, t1, 1e-4, 1e-6);
         }

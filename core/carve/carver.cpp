@@ -28,7 +28,7 @@ namespace {
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 struct CellInfo {
   std::vector<uint32_t> rays;   // the rays that cross this cell
-  uint32_t refill = 0;          // the refill that made it (a walk stays in the hole's new cells)
+  uint32_t refill = 0;          // the refill that made it (a walk stays in the hole's new cells), or marks it going
   uint32_t fill = 0;            // its index there
   uint8_t listed = 0;           // bit i: facet i is in the surface map (spares a lookup per facet)
 };
@@ -166,13 +166,13 @@ struct Carver::Impl {
     origin_hint = c;   // rays of one keyframe share their origin
     for (size_t steps = 0; steps <= dt.number_of_cells(); ++steps) {
       const Tetra t = tetra(c);
-      const Ends v(t, ray.origin, ray.end);
       ++counters.cells_walked;
       // Crossed without a test: the origin is strictly inside the first cell, and each step
       // is certain to go on through the inside of a face.
       out.push_back(c);
       // A cell with the ray's end as a vertex holds the rest of it (it is convex).
       if (std::find(t.ids.begin(), t.ids.end(), ray.point) != t.ids.end()) return true;
+      const Ends v(t, ray.origin, ray.end);
       const Step x = step(t, v, true);
       if (x.face < 0 || !x.sure || x.s > 1 + x.err) return false;
       c = c->neighbor(x.face);
@@ -409,9 +409,9 @@ struct Carver::Impl {
     }
     return !lo || !hi || *lo < *hi;
   }
-  // Whether a ray crosses a finite cell's interior: the one test behind every carving
-  // decision, so that the incremental and the batch carving agree even where the geometry
-  // is degenerate (a ray through a point or along a facet).
+  // Whether a ray crosses a finite cell's interior, exactly, even where the geometry is
+  // degenerate (a ray through a point or along a facet): it decides every cell that a walk
+  // does not reach by certain steps, and every cell of the batch reference.
   bool crosses(Cell c, const RayRecord& ray) { return crosses(c, ray, tetra(c)); }
   bool crosses(Cell c, const RayRecord& ray, const Tetra& t) { return crosses(c, ray, t, Ends(t, ray.origin, ray.end)); }
   bool crosses(Cell c, const RayRecord& ray, const Tetra& t, const Ends& v) {
@@ -426,7 +426,7 @@ struct Carver::Impl {
   struct Affected {
     uint32_t ray;
     double t0, t1;
-    bool whole = false;   // the clip missed numerically: all of the ray
+    bool whole = false;   // the part came out empty in floating point: search all of the ray
     // Where it came into this cell, if certainly through the inside of a face on the
     // boundary of the hole: the cell outside that face and the face's index there. After
     // the event that cell's neighbour there is the new cell the ray enters the hole by.
@@ -497,10 +497,11 @@ struct Carver::Impl {
 
   // Puts each live ray of `affected` (those that crossed the cells that went) into the new
   // `cells` that fill their hole and that it crosses. Each stretch of a ray inside the hole
-  // is walked: the new cell holding a point of it is located, and the ray is followed from
-  // there, facet by facet, both ways until it leaves the hole. Where the walk is not certain
-  // (the ray through an edge or a point of the hole, or along a face) the stretch is tested
-  // against every new cell near it instead, each by the exact test.
+  // is walked, facet by facet until it leaves the hole: forward from the new cell it enters
+  // the hole by, where that is known, else both ways from the new cell holding a point of
+  // it. Where the walk is not certain (the ray through an edge or a point of the hole, or
+  // along a face) the stretch is tested against every new cell near it instead, each by the
+  // exact test.
   void refill(const std::vector<Cell>& cells, std::vector<Affected>& affected, std::vector<Cell>& touched) {
     // By ray, then by where each part starts. The distinct rays are found through a
     // per-ray slot, so only they are sorted (about a third of the parts), then each ray's
@@ -588,7 +589,8 @@ struct Carver::Impl {
     // Decides one new cell for the ray, once: a walk's cell is crossed without a test (the
     // walk began strictly inside a cell and went on only through the inside of a face, by
     // certain steps), a search's by the exact test. False where a walk reaches a cell a
-    // search found not crossed: the walk cannot be trusted.
+    // search found not crossed (the walk cannot be trusted), and for a search's miss (which
+    // its caller ignores).
     auto decide = [&](uint32_t k, bool walked, const Ends& v) {
       if (seen[k] == stamp) return !walked || crossed[k];
       seen[k] = stamp;
@@ -614,9 +616,9 @@ struct Carver::Impl {
         return false;
       });
     };
-    // The walk from the point at s, both ways; false where it cannot be trusted. Where it
-    // leaves the hole short of the stretch's ends (rounding, or the ray out and back in
-    // past a reflex edge) the rest of the stretch is searched.
+    // The walk of one stretch, from its entry or both ways from the point at s; false where
+    // it cannot be trusted. Where it leaves the hole short of the stretch's ends (rounding,
+    // or the ray out and back in past a reflex edge) the rest of the stretch is searched.
     auto walk_stretch = [&](const Affected& first, double s, double t0, double t1) {
       // From where it came into the hole, if that is known for sure: forward only. Else from
       // the new cell that holds q well inside (q is inside the hole: one of them does).

@@ -61,7 +61,7 @@ struct CarveCounters {
   uint64_t cells_walked = 0;     // cells those walks went through
   uint64_t unsure_crossings = 0; // ray-cell tests too close to call in floating point (done exactly)
   uint64_t degenerate_walks = 0; // rays through a point or along an edge, searched cell by cell
-  uint64_t refill_searches = 0;  // stretches of rays in a hole not walked with certainty, tested cell by cell
+  uint64_t refill_searches = 0;  // whole stretches of rays in a hole not walked with certainty, tested cell by cell
 };
 
 class Carver {

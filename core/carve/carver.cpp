@@ -443,7 +443,9 @@ struct Carver::Impl {
         const RayRecord& ray = rays[r];
         const Ends v(t, ray.origin, ray.end);
         const Step in = step(t, v, false);
-        double leaves = 1.0;   // where it leaves the cell: only a bound of the part, no face needed
+        // Where it leaves the cell, estimated (no face needed): too early splits a stretch,
+        // too late is caught by the search past the walk's exit; neither loses a cell.
+        double leaves = 1.0;
         for (int j = 0; j < 4; ++j)
           if (v.b[j] < v.a[j]) leaves = std::min(leaves, v.a[j] / (v.a[j] - v.b[j]));
         const double t0 = std::max(0.0, in.s), t1 = leaves;
@@ -628,18 +630,20 @@ struct Carver::Impl {
         const Cell entered = first.outside->neighbor(first.outside_facet);
         if (in_hole(entered)) start = entered->info().fill, both_ways = false;
       }
-      const Eigen::Vector3d q = ray->origin + s * (ray->end - ray->origin);
-      if (!start) for_near(Eigen::AlignedBox3d(q, q), [&](uint32_t k) {
-        const Tetra& t = fill[k].tetra;
-        bool near_face = false;
-        for (int i = 0; i < 4; ++i) {
-          const double v = t.value(i, q);
-          if (v < -t.eps[i]) return false;        // outside by this face: not this cell
-          near_face |= v <= t.eps[i];             // on a face, or too close to call
-        }
-        if (!near_face) start = k;
-        return true;   // this cell, or too close to tell which: done either way
-      });
+      if (!start) {
+        const Eigen::Vector3d q = ray->origin + s * (ray->end - ray->origin);
+        for_near(Eigen::AlignedBox3d(q, q), [&](uint32_t k) {
+          const Tetra& t = fill[k].tetra;
+          bool near_face = false;
+          for (int i = 0; i < 4; ++i) {
+            const double v = t.value(i, q);
+            if (v < -t.eps[i]) return false;        // outside by this face: not this cell
+            near_face |= v <= t.eps[i];             // on a face, or too close to call
+          }
+          if (!near_face) start = k;
+          return true;   // this cell, or too close to tell which: done either way
+        });
+      }
       if (!start) return false;
       struct Rest {
         double t0, t1, pad;

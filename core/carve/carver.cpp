@@ -26,8 +26,19 @@ namespace pd::carve {
 namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+// A cell's list entry: a ray's id and how the ray came into the cell. A walk's certain step
+// knows the face; with it, where a ray comes into a hole is read off the list, not measured.
+constexpr uint32_t kEntryBits = 3;
+constexpr uint32_t kFromOrigin = 4;     // its origin is inside the cell
+constexpr uint32_t kEntryUnknown = 7;   // a test, not a walk, decided the cell
+constexpr uint32_t kMaxRays = 1u << (32 - kEntryBits);
+constexpr uint32_t entry_word(uint32_t ray, uint32_t entry) { return ray << kEntryBits | entry; }
+constexpr uint32_t ray_of(uint32_t word) { return word >> kEntryBits; }
+constexpr uint32_t entry_of(uint32_t word) { return word & ((1u << kEntryBits) - 1); }
+constexpr bool entry_known(uint32_t word) { return entry_of(word) < 4; }
+
 struct CellInfo {
-  std::vector<uint32_t> rays;   // the rays that cross this cell
+  std::vector<uint32_t> rays;   // the rays that cross this cell, as entry words in ray order
   uint32_t refill = 0;          // the refill that made it (a walk stays in the hole's new cells), or marks it going
   uint32_t fill = 0;            // its index there
   uint8_t listed = 0;           // bit i: facet i is in the surface map (spares a lookup per facet)
@@ -89,6 +100,7 @@ struct Carver::Impl {
   uint32_t refills = 0;
   bool reference = false;   // the batch reference: rays walked by CGAL's traverser only, not by our own walks
   std::vector<std::pair<uint32_t, uint32_t>> ray_slot;   // per ray: the grouping that saw it last, and its run there
+  std::vector<uint32_t> measured;   // per ray: the last refill it had to be measured for
   uint32_t groupings = 0;
   CarveCounters counters;
   Cell hint;
@@ -112,10 +124,14 @@ struct Carver::Impl {
   // yields some it only touches); a walk that then yields a cell the segment does not cross,
   // or needed exact arithmetic, is redone by a search over every cell the closed segment
   // meets, which is facet-connected and so misses none.
-  std::vector<Cell> crossed_cells(const RayRecord& ray) {
+  struct Crossed {
+    Cell cell;
+    uint32_t entry;   // the face it came in by, kFromOrigin or kEntryUnknown
+  };
+  std::vector<Crossed> crossed_cells(const RayRecord& ray) {
     ++counters.ray_walks;
     if (!origin_hint_ok()) origin_hint = hint;
-    std::vector<Cell> out;
+    std::vector<Crossed> out;
     if (!reference && walk_from_origin(ray, out)) return out;
     out.clear();
     const uint64_t unsure = counters.unsure_crossings;
@@ -129,7 +145,7 @@ struct Carver::Impl {
       ++counters.cells_walked;
       if (dt.is_infinite(c)) continue;
       if (crosses(c, ray)) {
-        out.push_back(c);
+        out.push_back({c, kEntryUnknown});
       } else if (!c->has_vertex(end)) {
         doubt = true;   // touched only, away from the end: the segment is degenerate here
       }
@@ -144,7 +160,7 @@ struct Carver::Impl {
       const Cell c = queue.back();
       queue.pop_back();
       if (dt.is_infinite(c)) continue;   // outside the box: the segment never goes there
-      if (crosses(c, ray)) out.push_back(c);
+      if (crosses(c, ray)) out.push_back({c, kEntryUnknown});
       for (int i = 0; i < 4; ++i) {
         const Cell n = c->neighbor(i);
         if (dt.is_infinite(n) || !seen.insert(n).second) continue;
@@ -158,25 +174,28 @@ struct Carver::Impl {
   // the face it leaves by, to the cell with its end as a vertex. False where the walk cannot
   // be trusted (the origin on a face, the ray through an edge or a point, or along a face):
   // then CGAL's traverser, the exact test and the search below decide.
-  bool walk_from_origin(const RayRecord& ray, std::vector<Cell>& out) {
+  bool walk_from_origin(const RayRecord& ray, std::vector<Crossed>& out) {
     DT::Locate_type lt;
     int li, lj;
     Cell c = dt.locate(to_cgal(ray.origin), lt, li, lj, origin_hint);
     if (lt != DT::CELL || dt.is_infinite(c)) return false;
     origin_hint = c;   // rays of one keyframe share their origin
+    uint32_t entry = kFromOrigin;
     for (size_t steps = 0; steps <= dt.number_of_cells(); ++steps) {
-      const Tetra t = tetra(c);
+      const Tetra& t = cached_tetra(c);
       ++counters.cells_walked;
       // Crossed without a test: the origin is strictly inside the first cell, and each step
       // is certain to go on through the inside of a face.
-      out.push_back(c);
+      out.push_back({c, entry});
       // A cell with the ray's end as a vertex holds the rest of it (it is convex).
       if (std::find(t.ids.begin(), t.ids.end(), ray.point) != t.ids.end()) return true;
       const Ends v(t, ray.origin, ray.end);
       const Step x = step(t, v, true);
       if (x.face < 0 || !x.sure || x.s > 1 + x.err) return false;
-      c = c->neighbor(x.face);
-      if (dt.is_infinite(c)) return false;
+      const Cell next = c->neighbor(x.face);
+      if (dt.is_infinite(next)) return false;
+      entry = static_cast<uint32_t>(next->index(c));
+      c = next;
     }
     return false;
   }
@@ -186,28 +205,34 @@ struct Carver::Impl {
   // (its point moved) is inserted in order.
   enum class Walk { First, Again };
   void walk(uint32_t r, std::vector<Cell>& changed, Walk mode) {
-    for (Cell c : crossed_cells(rays[r])) {
+    for (const auto& [c, entry] : crossed_cells(rays[r])) {
       auto& list = c->info().rays;
+      const uint32_t word = entry_word(r, entry);
       if (mode == Walk::First) {
         if (list.empty()) changed.push_back(c);
-        list.push_back(r);
+        list.push_back(word);
         continue;
       }
-      auto at = std::lower_bound(list.begin(), list.end(), r);
-      if (at != list.end() && *at == r) continue;
+      auto at = std::lower_bound(list.begin(), list.end(), entry_word(r, 0));
+      if (at != list.end() && ray_of(*at) == r) continue;
       if (list.empty()) changed.push_back(c);
-      list.insert(at, r);
+      list.insert(at, word);
     }
   }
   Cell origin_hint;
-  bool origin_hint_ok() const { return origin_hint != Cell() && dt.tds().is_cell(origin_hint); }
+  bool origin_hint_ok() const { return origin_hint != Cell() && alive(origin_hint); }
+  // Whether a handle kept from before an insertion or removal is still a cell (its slot may
+  // hold a newer one, which serves as well). The container keeps its blocks until it is
+  // cleared, so the slot can be read; TDS::is_cell would search every block for it.
+  bool alive(Cell c) const { return dt.tds().cells().is_used(c); }
 
   // Takes a ray out of every cell it crosses; `changed` collects those no longer carved.
   void unwalk(uint32_t r, std::vector<Cell>& changed) {
-    for (Cell c : crossed_cells(rays[r])) {
+    for (const auto& x : crossed_cells(rays[r])) {
+      const Cell c = x.cell;
       auto& list = c->info().rays;
-      auto it = std::lower_bound(list.begin(), list.end(), r);
-      if (it == list.end() || *it != r) continue;
+      auto it = std::lower_bound(list.begin(), list.end(), entry_word(r, 0));
+      if (it == list.end() || ray_of(*it) != r) continue;
       list.erase(it);
       if (list.empty()) changed.push_back(c);
     }
@@ -284,7 +309,7 @@ struct Carver::Impl {
   }
   void finish_event(std::vector<Cell>& touched) {
     for (Cell c : touched)
-      if (dt.tds().is_cell(c)) refresh_facets(c);
+      if (alive(c)) refresh_facets(c);
     ++version;
     // Keep the log bounded: a consumer further behind gets everything instead.
     if (log.size() > 4 * facets.size() + 100000) {
@@ -326,6 +351,22 @@ struct Carver::Impl {
   }
   // Metres: more than any coordinate or distance in the working volume with its margin.
   double scale = 1.0;
+
+  // The planes of cells recently walked, until the triangulation changes: a keyframe's rays
+  // fan out from one camera, through the same cells near it.
+  struct TetraSlot {
+    const void* cell = nullptr;
+    uint64_t epoch = 0;
+    Tetra tetra;
+  };
+  std::vector<TetraSlot> tetra_cache = std::vector<TetraSlot>(2048);
+  uint64_t tds_epoch = 1;   // changes with every insertion and removal (cells are reused)
+  const Tetra& cached_tetra(Cell c) {
+    const void* key = &*c;
+    auto& slot = tetra_cache[(reinterpret_cast<uintptr_t>(key) / sizeof(*c)) & (tetra_cache.size() - 1)];
+    if (slot.cell != key || slot.epoch != tds_epoch) slot = {key, tds_epoch, tetra(c)};
+    return slot.tetra;
+  }
 
   // Whether segment a-b meets the open tetrahedron, decided in floating point only where
   // the rounding bounds leave no doubt.
@@ -427,22 +468,47 @@ struct Carver::Impl {
     uint32_t ray;
     double t0, t1;
     bool whole = false;   // the part came out empty in floating point: search all of the ray
+    // Not measured: the cell's list said which face the ray came in by, and that face is on
+    // the hole's boundary. A stretch starts here; it is walked alone, to where it leaves.
+    bool known = false;
     // Where it came into this cell, if certainly through the inside of a face on the
     // boundary of the hole: the cell outside that face and the face's index there. After
     // the event that cell's neighbour there is the new cell the ray enters the hole by.
     Cell outside{};
     int outside_facet = -1;
   };
+  // The rays' stretches through the cells about to go. A ray whose every entry in them is
+  // known needs no geometry: only its parts that came in from outside the hole are kept, as
+  // the starts of its walks. Any other ray is measured in each of these cells.
   void collect_rays(const std::vector<Cell>& cells, std::vector<Affected>& out) {
     const uint32_t going = ++refills;   // marks the cells that go (their stamp is free now)
     for (Cell c : cells) c->info().refill = going;
+    if (measured.size() < rays.size()) measured.resize(rays.size(), 0);
+    for (Cell c : cells)
+      if (!dt.is_infinite(c))
+        for (uint32_t w : c->info().rays)
+          if (!entry_known(w)) measured[ray_of(w)] = going;
     for (Cell c : cells) {
       if (dt.is_infinite(c) || c->info().rays.empty()) continue;
-      const Tetra t = tetra(c);
-      for (uint32_t r : c->info().rays) {
+      std::optional<Tetra> t;   // for the measured rays only
+      for (uint32_t w : c->info().rays) {
+        const uint32_t r = ray_of(w);
+        if (measured[r] != going) {
+          const int f = static_cast<int>(entry_of(w));
+          const Cell n = c->neighbor(f);
+          if (dt.is_infinite(n)) {
+            out.push_back({r, 0.0, 1.0, true});   // cannot be: the hull is the box; search it all
+          } else if (n->info().refill != going) {
+            Affected a{r, 0.0, 0.0, false, true};
+            a.outside = n, a.outside_facet = n->index(c);
+            out.push_back(a);
+          }
+          continue;
+        }
+        if (!t) t = tetra(c);
         const RayRecord& ray = rays[r];
-        const Ends v(t, ray.origin, ray.end);
-        const Step in = step(t, v, false);
+        const Ends v(*t, ray.origin, ray.end);
+        const Step in = step(*t, v, false);
         // Where it leaves the cell, estimated (no face needed): too early splits a stretch,
         // too late is caught by the search past the walk's exit; neither loses a cell.
         double leaves = 1.0;
@@ -592,15 +658,16 @@ struct Carver::Impl {
     // walk began strictly inside a cell and went on only through the inside of a face, by
     // certain steps), a search's by the exact test. False where a walk reaches a cell a
     // search found not crossed (the walk cannot be trusted), and for a search's miss (which
-    // its caller ignores).
-    auto decide = [&](uint32_t k, bool walked, const Ends& v) {
+    // its caller ignores). A walk says which face the ray came in by, where it knows.
+    auto decide = [&](uint32_t k, bool walked, const Ends& v, uint32_t entry) {
       if (seen[k] == stamp) return !walked || crossed[k];
       seen[k] = stamp;
       Fill& f = fill[k];
       crossed[k] = walked || crosses(f.cell, *ray, f.tetra, v);
       if (!crossed[k]) return false;
       if (f.cell->info().rays.empty()) touched.push_back(f.cell);
-      f.cell->info().rays.push_back(r);   // rays come in ascending order: lists stay sorted
+      // Rays come in ascending order: lists stay sorted.
+      f.cell->info().rays.push_back(entry_word(r, walked ? entry : kEntryUnknown));
       return true;
     };
     auto in_hole = [&](Cell c) { return !dt.is_infinite(c) && c->info().refill == refill_id; };
@@ -614,7 +681,7 @@ struct Carver::Impl {
       part.max().array() += pad_m;
       if (!all.intersects(part)) return;
       for_near(part, [&](uint32_t k) {
-        if (seen[k] != stamp) decide(k, false, Ends(fill[k].tetra, ray->origin, ray->end));
+        if (seen[k] != stamp) decide(k, false, Ends(fill[k].tetra, ray->origin, ray->end), kEntryUnknown);
         return false;
       });
     };
@@ -626,10 +693,15 @@ struct Carver::Impl {
       // the new cell that holds q well inside (q is inside the hole: one of them does).
       std::optional<uint32_t> start;
       bool both_ways = true;
+      uint32_t start_entry = kEntryUnknown;
       if (first.outside_facet >= 0) {
         const Cell entered = first.outside->neighbor(first.outside_facet);
-        if (in_hole(entered)) start = entered->info().fill, both_ways = false;
+        if (in_hole(entered)) {
+          start = entered->info().fill, both_ways = false;
+          start_entry = static_cast<uint32_t>(entered->index(first.outside));
+        }
       }
+      if (!start && first.known) return false;
       if (!start) {
         const Eigen::Vector3d q = ray->origin + s * (ray->end - ray->origin);
         for_near(Eigen::AlignedBox3d(q, q), [&](uint32_t k) {
@@ -652,16 +724,27 @@ struct Carver::Impl {
       for (bool forward : {true, false}) {
         if (!forward && !both_ways) break;
         uint32_t k = *start;
+        uint32_t entry = forward ? start_entry : kEntryUnknown;   // the face this cell is entered by
         for (size_t steps = 0;; ++steps) {
+          if (steps > fill.size()) return false;
           const Tetra& t = fill[k].tetra;
           const Ends v(t, ray->origin, ray->end);
-          if (steps > fill.size() || !decide(k, true, v)) return false;
           // A cell with the ray's end as a vertex holds the rest of it (it is convex).
-          if (forward && std::find(t.ids.begin(), t.ids.end(), ray->point) != t.ids.end()) break;
+          if (forward && std::find(t.ids.begin(), t.ids.end(), ray->point) != t.ids.end()) {
+            if (!decide(k, true, v, entry)) return false;
+            break;
+          }
           const Step x = step(t, v, forward);
           if (x.face < 0 || !x.sure) return false;
           if (forward && x.s > 1 + x.err) return false;   // the end inside a cell: rounding went wrong
           if (!forward && std::abs(x.s) <= x.err) return false;   // the origin on a face: too close to call
+          // Going back, a step finds the face this cell was entered by (or the origin inside).
+          if (!forward) entry = x.s < 0 ? kFromOrigin : static_cast<uint32_t>(x.face);
+          if (!decide(k, true, v, entry)) return false;
+          if (!forward && steps == 0) {   // the start, listed going forward, before this was known
+            auto& list = fill[k].cell->info().rays;
+            if (!list.empty() && ray_of(list.back()) == r) list.back() = entry_word(r, entry);
+          }
           if (!forward && x.s < 0) break;   // entered before the origin: the origin is inside
           const Cell next = fill[k].cell->neighbor(x.face);
           if (!in_hole(next)) {
@@ -671,6 +754,7 @@ struct Carver::Impl {
             if (!forward && x.s > t0) rest[rests++] = {t0, x.s, x.err + 1e-9};
             break;
           }
+          if (forward) entry = static_cast<uint32_t>(next->index(fill[k].cell));
           k = next->info().fill;
         }
       }
@@ -685,6 +769,14 @@ struct Carver::Impl {
         // One stretch: the parts in the cells that went that meet end to end. The walk
         // starts where the first came into the hole, or from the middle of the longest part.
         const Affected& first = affected[i];
+        if (first.known) {   // a start read off a list: walked alone, to where it leaves the hole
+          ++i;
+          if (ray->alive && !walk_stretch(first, 0.0, 0.0, -1.0)) {
+            ++counters.refill_searches;
+            test_stretch(0.0, 1.0, 1e-4, 1e-6);
+          }
+          continue;
+        }
         double t0 = affected[i].t0, t1 = affected[i].t1, mid = 0.5 * (t0 + t1), longest = t1 - t0;
         bool whole = affected[i].whole;
         for (++i; i < affected.size() && affected[i].ray == r && affected[i].t0 <= t1 + 1e-9; ++i) {
@@ -711,6 +803,7 @@ struct Carver::Impl {
     std::vector<Affected> affected;
     collect_rays(conflicts, affected);
     for (Cell c : conflicts) forget_facets(c);
+    ++tds_epoch;
     const Vertex v = dt.insert_in_hole(p, conflicts.begin(), conflicts.end(), boundary.front().first, boundary.front().second);
     v->info() = id;
     std::vector<Cell> star;
@@ -739,6 +832,7 @@ struct Carver::Impl {
     collect_rays(star, affected);
     for (Cell c : star) forget_facets(c);
     std::vector<Cell> fresh;
+    ++tds_epoch;
     dt.remove_and_give_new_cells(v, std::back_inserter(fresh));
     // The neighbours of the new cells may change side of a facet too.
     touched.insert(touched.end(), fresh.begin(), fresh.end());
@@ -817,6 +911,10 @@ std::expected<void, std::string> Carver::add_ray(uint32_t id, const Eigen::Vecto
   if (to_eigen(it->second.vertex->point()) == origin) {
     ++m.counters.refused_rays;
     return std::unexpected(fmt::format("carve: ray to point {}: camera at the point", id));
+  }
+  if (m.rays.size() >= kMaxRays) {   // ids share a word with the way a ray comes into a cell
+    ++m.counters.refused_rays;
+    return std::unexpected(fmt::format("carve: ray to point {}: the map holds its most rays ({})", id, kMaxRays));
   }
   const auto r = static_cast<uint32_t>(m.rays.size());
   m.rays.push_back({id, origin, to_eigen(it->second.vertex->point()), true});

@@ -17,6 +17,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -42,6 +43,7 @@ struct CellInfo {
   uint32_t refill = 0;          // the refill that made it (a walk stays in the hole's new cells), or marks it going
   uint32_t fill = 0;            // its index there
   uint8_t listed = 0;           // bit i: facet i is in the surface map (spares a lookup per facet)
+  uint32_t refreshed = 0;       // the last event whose end refreshed its facets
 };
 using Vb = CGAL::Triangulation_vertex_base_with_info_3<uint32_t, K>;
 using Cb = CGAL::Triangulation_cell_base_with_info_3<CellInfo, K, CGAL::Delaunay_triangulation_cell_base_3<K>>;
@@ -98,6 +100,7 @@ struct Carver::Impl {
   uint64_t log_start = 0;   // versions before this are no longer in the log
   uint64_t version = 0;
   uint32_t refills = 0;
+  uint32_t refreshes = 0;
   bool reference = false;   // the batch reference: rays walked by CGAL's traverser only, not by our own walks
   std::vector<std::pair<uint32_t, uint32_t>> ray_slot;   // per ray: the grouping that saw it last, and its run there
   std::vector<uint32_t> measured;   // per ray: the last refill it had to be measured for
@@ -119,6 +122,58 @@ struct Carver::Impl {
   }
   bool carved(Cell c) const { return !dt.is_infinite(c) && !c->info().rays.empty(); }
 
+  // A tetrahedron as four planes n.x = w, normals pointing inside, each with a bound on the
+  // rounding of n.x - w for any x in the working volume. Its vertices' point ids ride
+  // along, so that a test needs nothing more from the cell. Plain arrays: the tests run
+  // millions of times and must inline.
+  struct Tetra {
+    double n[4][3], w[4], eps[4];
+    std::array<uint32_t, 4> ids;
+    double value(int i, const Eigen::Vector3d& x) const { return n[i][0] * x.x() + n[i][1] * x.y() + n[i][2] * x.z() - w[i]; }
+    bool has(uint32_t id) const { return (ids[0] == id) | (ids[1] == id) | (ids[2] == id) | (ids[3] == id); }
+  };
+  Tetra tetra(Cell c) const {
+    std::array<Eigen::Vector3d, 4> p;
+    Tetra t;
+    for (int i = 0; i < 4; ++i) {
+      p[i] = to_eigen(c->vertex(i)->point());
+      t.ids[i] = c->vertex(i)->info();
+    }
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector3d& q = p[(i + 1) & 3];
+      const Eigen::Vector3d e1 = p[(i + 2) & 3] - q, e2 = p[(i + 3) & 3] - q;
+      Eigen::Vector3d n = e1.cross(e2);
+      if (n.dot(p[i] - q) < 0) n = -n;
+      for (int k = 0; k < 3; ++k) t.n[i][k] = n[k];
+      t.w[i] = n.dot(q);
+      // About 1e3 times the worst rounding of n.x - w for coordinates within `scale`: the
+      // normal's own (relative to its edges) and that of its edges' differences, carried
+      // over a lever of `scale`. Edge lengths are bounded by their 1-norms (no square roots).
+      const double l1 = e1.lpNorm<1>(), l2 = e2.lpNorm<1>();
+      t.eps[i] = 1e-13 * scale * (l1 * l2 + scale * (l1 + l2));
+    }
+    return t;
+  }
+  // Metres: more than any coordinate or distance in the working volume with its margin.
+  double scale = 1.0;
+
+  // The planes of cells recently walked, until the triangulation changes: a keyframe's rays
+  // fan out from one camera, through the same cells near it.
+  struct TetraSlot {
+    const void* cell = nullptr;
+    uint64_t epoch = 0;
+    Tetra tetra;
+  };
+  static constexpr size_t kTetraCacheSize = 4096;   // a power of two
+  std::vector<TetraSlot> tetra_cache = std::vector<TetraSlot>(kTetraCacheSize);
+  uint64_t tds_epoch = 1;   // changes with every insertion and removal (cells are reused)
+  const Tetra& cached_tetra(Cell c) {
+    const void* key = &*c;
+    auto& slot = tetra_cache[(reinterpret_cast<uintptr_t>(key) / sizeof(*c)) & (kTetraCacheSize - 1)];
+    if (slot.cell != key || slot.epoch != tds_epoch) slot = {key, tds_epoch, tetra(c)};
+    return slot.tetra;
+  }
+
   // The cells whose interior a ray crosses. CGAL's traverser finds them quickly, but
   // where the segment runs exactly through a point or along an edge it skips some (and
   // yields some it only touches); a walk that then yields a cell the segment does not cross,
@@ -133,7 +188,11 @@ struct Carver::Impl {
     if (!origin_hint_ok()) origin_hint = hint;
     std::vector<Crossed> out;
     if (!reference && walk_from_origin(ray, out)) return out;
-    out.clear();
+    return traversed_cells(ray);
+  }
+  // The same by CGAL's traverser and the exact test, and a search where those leave doubt.
+  std::vector<Crossed> traversed_cells(const RayRecord& ray) {
+    std::vector<Crossed> out;
     const uint64_t unsure = counters.unsure_crossings;
     const Vertex end = points.at(ray.point).vertex;
     bool first = true, doubt = false;
@@ -188,7 +247,7 @@ struct Carver::Impl {
       // is certain to go on through the inside of a face.
       out.push_back({c, entry});
       // A cell with the ray's end as a vertex holds the rest of it (it is convex).
-      if (std::find(t.ids.begin(), t.ids.end(), ray.point) != t.ids.end()) return true;
+      if (t.has(ray.point)) return true;
       const Ends v(t, ray.origin, ray.end);
       const Step x = step(t, v, true);
       if (x.face < 0 || !x.sure || x.s > 1 + x.err) return false;
@@ -225,6 +284,13 @@ struct Carver::Impl {
   // hold a newer one, which serves as well). The container keeps its blocks until it is
   // cleared, so the slot can be read; TDS::is_cell would search every block for it.
   bool alive(Cell c) const { return dt.tds().cells().is_used(c); }
+
+  // New rays, in ascending order: appended to the lists of the cells they cross. (Walking
+  // them on two threads, as they only read the triangulation, gained nothing measurable on
+  // the 2-core machines here: docs/carving.md.)
+  void walk_new_rays(const std::vector<uint32_t>& fresh, std::vector<Cell>& changed) {
+    for (uint32_t r : fresh) walk(r, changed, Walk::First);
+  }
 
   // Takes a ray out of every cell it crosses; `changed` collects those no longer carved.
   void unwalk(uint32_t r, std::vector<Cell>& changed) {
@@ -308,8 +374,12 @@ struct Carver::Impl {
     }
   }
   void finish_event(std::vector<Cell>& touched) {
+    const uint32_t stamp = ++refreshes;   // a cell touched many times is refreshed once
     for (Cell c : touched)
-      if (alive(c)) refresh_facets(c);
+      if (alive(c) && c->info().refreshed != stamp) {
+        c->info().refreshed = stamp;
+        refresh_facets(c);
+      }
     ++version;
     // Keep the log bounded: a consumer further behind gets everything instead.
     if (log.size() > 4 * facets.size() + 100000) {
@@ -318,55 +388,6 @@ struct Carver::Impl {
     }
   }
 
-  // A tetrahedron as four planes n.x = w, normals pointing inside, each with a bound on the
-  // rounding of n.x - w for any x in the working volume. Its vertices' point ids ride
-  // along, so that a test needs nothing more from the cell. Plain arrays: the tests run
-  // millions of times and must inline.
-  struct Tetra {
-    double n[4][3], w[4], eps[4];
-    std::array<uint32_t, 4> ids;
-    double value(int i, const Eigen::Vector3d& x) const { return n[i][0] * x.x() + n[i][1] * x.y() + n[i][2] * x.z() - w[i]; }
-  };
-  Tetra tetra(Cell c) const {
-    std::array<Eigen::Vector3d, 4> p;
-    Tetra t;
-    for (int i = 0; i < 4; ++i) {
-      p[i] = to_eigen(c->vertex(i)->point());
-      t.ids[i] = c->vertex(i)->info();
-    }
-    for (int i = 0; i < 4; ++i) {
-      const Eigen::Vector3d& q = p[(i + 1) & 3];
-      const Eigen::Vector3d e1 = p[(i + 2) & 3] - q, e2 = p[(i + 3) & 3] - q;
-      Eigen::Vector3d n = e1.cross(e2);
-      if (n.dot(p[i] - q) < 0) n = -n;
-      for (int k = 0; k < 3; ++k) t.n[i][k] = n[k];
-      t.w[i] = n.dot(q);
-      // About 1e3 times the worst rounding of n.x - w for coordinates within `scale`: the
-      // normal's own (relative to its edges) and that of its edges' differences, carried
-      // over a lever of `scale`. Edge lengths are bounded by their 1-norms (no square roots).
-      const double l1 = e1.lpNorm<1>(), l2 = e2.lpNorm<1>();
-      t.eps[i] = 1e-13 * scale * (l1 * l2 + scale * (l1 + l2));
-    }
-    return t;
-  }
-  // Metres: more than any coordinate or distance in the working volume with its margin.
-  double scale = 1.0;
-
-  // The planes of cells recently walked, until the triangulation changes: a keyframe's rays
-  // fan out from one camera, through the same cells near it.
-  struct TetraSlot {
-    const void* cell = nullptr;
-    uint64_t epoch = 0;
-    Tetra tetra;
-  };
-  std::vector<TetraSlot> tetra_cache = std::vector<TetraSlot>(2048);
-  uint64_t tds_epoch = 1;   // changes with every insertion and removal (cells are reused)
-  const Tetra& cached_tetra(Cell c) {
-    const void* key = &*c;
-    auto& slot = tetra_cache[(reinterpret_cast<uintptr_t>(key) / sizeof(*c)) & (tetra_cache.size() - 1)];
-    if (slot.cell != key || slot.epoch != tds_epoch) slot = {key, tds_epoch, tetra(c)};
-    return slot.tetra;
-  }
 
   // Whether segment a-b meets the open tetrahedron, decided in floating point only where
   // the rounding bounds leave no doubt.
@@ -487,7 +508,10 @@ struct Carver::Impl {
     for (Cell c : cells)
       if (!dt.is_infinite(c))
         for (uint32_t w : c->info().rays)
-          if (!entry_known(w)) measured[ray_of(w)] = going;
+          if (!entry_known(w) && measured[ray_of(w)] != going) {
+            measured[ray_of(w)] = going;
+            ++counters.hole_rays_measured;
+          }
     for (Cell c : cells) {
       if (dt.is_infinite(c) || c->info().rays.empty()) continue;
       std::optional<Tetra> t;   // for the measured rays only
@@ -552,7 +576,8 @@ struct Carver::Impl {
         continue;
       }
       if (forward ? df > 0 : df < 0) continue;   // a face it moves away from
-      x[i] = f0 / -df, err[i] = 2 * eps / std::abs(df) + 1e-12;
+      const double inv = 1.0 / df;   // one division (rounding of x: ulps, far below the 1e-12)
+      x[i] = -f0 * inv, err[i] = 2 * eps * std::abs(inv) + 1e-12;
       if (best < 0 || (forward ? x[i] < x[best] : x[i] > x[best])) best = i;
     }
     if (best < 0) return {far, -1, false};
@@ -570,6 +595,20 @@ struct Carver::Impl {
   // it. Where the walk is not certain (the ray through an edge or a point of the hole, or
   // along a face) the stretch is tested against every new cell near it instead, each by the
   // exact test.
+  struct Fill {
+    Cell cell;
+    Tetra tetra;
+    Eigen::AlignedBox3d box;
+  };
+  // Reused by every insertion and removal (they never nest): spares their allocations.
+  struct Scratch {
+    std::vector<Cell> going, fresh;
+    std::vector<DT::Facet> boundary;
+    std::vector<Affected> affected, sorted;
+    std::vector<uint32_t> distinct, seen;
+    std::vector<uint8_t> crossed;
+    std::vector<Fill> fill;
+  } scratch;
   void refill(const std::vector<Cell>& cells, std::vector<Affected>& affected, std::vector<Cell>& touched) {
     // By ray, then by where each part starts. The distinct rays are found through a
     // per-ray slot, so only they are sorted (about a third of the parts), then each ray's
@@ -577,7 +616,8 @@ struct Carver::Impl {
     {
       if (ray_slot.size() < rays.size()) ray_slot.resize(rays.size(), {0, 0});
       const uint32_t group_id = ++groupings;
-      std::vector<uint32_t> distinct;
+      auto& distinct = scratch.distinct;
+      distinct.clear();
       for (const Affected& x : affected) {
         auto& [id, count] = ray_slot[x.ray];
         if (id != group_id) {
@@ -592,7 +632,8 @@ struct Carver::Impl {
         at += ray_slot[r].second;
         ray_slot[r].second = at;   // now: the end of its run
       }
-      std::vector<Affected> sorted_parts(affected.size());
+      auto& sorted_parts = scratch.sorted;
+      sorted_parts.resize(affected.size());
       for (auto it = affected.rbegin(); it != affected.rend(); ++it) sorted_parts[--ray_slot[it->ray].second] = *it;
       for (size_t i = 0; i < sorted_parts.size();) {
         size_t j = i + 1;
@@ -601,15 +642,10 @@ struct Carver::Impl {
                   [](const Affected& x, const Affected& y) { return x.t0 < y.t0; });
         i = j;
       }
-      affected = std::move(sorted_parts);
+      std::swap(affected, sorted_parts);
     }
-    struct Fill {
-      Cell cell;
-      Tetra tetra;
-      Eigen::AlignedBox3d box;
-    };
-    std::vector<Fill> fill;
-    fill.reserve(cells.size());
+    auto& fill = scratch.fill;
+    fill.clear();
     const uint32_t refill_id = ++refills;
     Eigen::AlignedBox3d all;
     for (Cell c : cells) {
@@ -649,8 +685,10 @@ struct Carver::Impl {
         for (int y = lo.y(); y <= hi.y(); ++y)
           for (int z = lo.z(); z <= hi.z(); ++z) bins[static_cast<size_t>((x * g + y) * g + z)].push_back(k);
     }
-    std::vector<uint32_t> seen(fill.size(), 0);
-    std::vector<uint8_t> crossed(fill.size(), 0);
+    auto& seen = scratch.seen;
+    auto& crossed = scratch.crossed;
+    seen.assign(fill.size(), 0);
+    crossed.assign(fill.size(), 0);
     uint32_t stamp = 0;
     uint32_t r = 0;
     const RayRecord* ray = nullptr;
@@ -689,6 +727,7 @@ struct Carver::Impl {
     // it cannot be trusted. Where it leaves the hole short of the stretch's ends (rounding,
     // or the ray out and back in past a reflex edge) the rest of the stretch is searched.
     auto walk_stretch = [&](const Affected& first, double s, double t0, double t1) {
+      ++counters.hole_stretches;
       // From where it came into the hole, if that is known for sure: forward only. Else from
       // the new cell that holds q well inside (q is inside the hole: one of them does).
       std::optional<uint32_t> start;
@@ -730,7 +769,7 @@ struct Carver::Impl {
           const Tetra& t = fill[k].tetra;
           const Ends v(t, ray->origin, ray->end);
           // A cell with the ray's end as a vertex holds the rest of it (it is convex).
-          if (forward && std::find(t.ids.begin(), t.ids.end(), ray->point) != t.ids.end()) {
+          if (forward && t.has(ray->point)) {
             if (!decide(k, true, v, entry)) return false;
             break;
           }
@@ -745,6 +784,7 @@ struct Carver::Impl {
             auto& list = fill[k].cell->info().rays;
             if (!list.empty() && ray_of(list.back()) == r) list.back() = entry_word(r, entry);
           }
+          ++counters.hole_cells_walked;
           if (!forward && x.s < 0) break;   // entered before the origin: the origin is inside
           const Cell next = fill[k].cell->neighbor(x.face);
           if (!in_hole(next)) {
@@ -797,16 +837,18 @@ struct Carver::Impl {
   // Inserts a vertex in the hole of its conflict cells and puts the rays that crossed
   // them into the new cells.
   Vertex insert(uint32_t id, const Point& p, Cell where, std::vector<Cell>& touched) {
-    std::vector<Cell> conflicts;
-    std::vector<DT::Facet> boundary;
+    auto& conflicts = scratch.going;
+    auto& boundary = scratch.boundary;
+    auto& affected = scratch.affected;
+    conflicts.clear(), boundary.clear(), affected.clear();
     dt.find_conflicts(p, where, std::back_inserter(boundary), std::back_inserter(conflicts));
-    std::vector<Affected> affected;
     collect_rays(conflicts, affected);
     for (Cell c : conflicts) forget_facets(c);
     ++tds_epoch;
     const Vertex v = dt.insert_in_hole(p, conflicts.begin(), conflicts.end(), boundary.front().first, boundary.front().second);
     v->info() = id;
-    std::vector<Cell> star;
+    auto& star = scratch.fresh;
+    star.clear();
     dt.incident_cells(v, std::back_inserter(star));
     touched.insert(touched.end(), star.begin(), star.end());
     points[id].vertex = v;
@@ -826,12 +868,13 @@ struct Carver::Impl {
 
   // Removes a vertex and puts the rays that crossed the cells around it into the new ones.
   void remove(Vertex v, std::vector<Cell>& touched) {
-    std::vector<Cell> star;
+    auto& star = scratch.going;
+    auto& affected = scratch.affected;
+    auto& fresh = scratch.fresh;
+    star.clear(), affected.clear(), fresh.clear();
     dt.incident_cells(v, std::back_inserter(star));
-    std::vector<Affected> affected;
     collect_rays(star, affected);
     for (Cell c : star) forget_facets(c);
-    std::vector<Cell> fresh;
     ++tds_epoch;
     dt.remove_and_give_new_cells(v, std::back_inserter(fresh));
     // The neighbours of the new cells may change side of a facet too.
@@ -901,28 +944,41 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_points(
 }
 
 std::expected<void, std::string> Carver::add_ray(uint32_t id, const Eigen::Vector3d& origin) {
-  auto& m = *impl_;
-  auto it = m.points.find(id);
-  if (it == m.points.end() || !m.inside(origin)) {
-    ++m.counters.refused_rays;
-    return std::unexpected(it == m.points.end() ? fmt::format("carve: ray to point {}: no such point", id)
-                                                : fmt::format("carve: ray to point {}: camera outside the working volume", id));
-  }
-  if (to_eigen(it->second.vertex->point()) == origin) {
-    ++m.counters.refused_rays;
-    return std::unexpected(fmt::format("carve: ray to point {}: camera at the point", id));
-  }
-  if (m.rays.size() >= kMaxRays) {   // ids share a word with the way a ray comes into a cell
-    ++m.counters.refused_rays;
-    return std::unexpected(fmt::format("carve: ray to point {}: the map holds its most rays ({})", id, kMaxRays));
-  }
-  const auto r = static_cast<uint32_t>(m.rays.size());
-  m.rays.push_back({id, origin, to_eigen(it->second.vertex->point()), true});
-  it->second.rays.push_back(r);
-  std::vector<Cell> changed;
-  m.walk(r, changed, Impl::Walk::First);
-  m.finish_event(changed);
+  const auto refused = add_rays(origin, {id});
+  if (!refused.empty()) return std::unexpected(refused.front().second);
   return {};
+}
+
+std::vector<std::pair<uint32_t, std::string>> Carver::add_rays(const Eigen::Vector3d& origin,
+                                                                const std::vector<uint32_t>& ids) {
+  auto& m = *impl_;
+  std::vector<std::pair<uint32_t, std::string>> refused;
+  auto refuse = [&](uint32_t id, std::string why) {
+    ++m.counters.refused_rays;
+    refused.emplace_back(id, fmt::format("carve: ray to point {}: {}", id, why));
+  };
+  std::vector<uint32_t> fresh;
+  for (uint32_t id : ids) {
+    auto it = m.points.find(id);
+    if (it == m.points.end()) {
+      refuse(id, "no such point");
+    } else if (!m.inside(origin)) {
+      refuse(id, "camera outside the working volume");
+    } else if (to_eigen(it->second.vertex->point()) == origin) {
+      refuse(id, "camera at the point");
+    } else if (m.rays.size() >= kMaxRays) {   // ids share a word with the way a ray comes into a cell
+      refuse(id, fmt::format("the map holds its most rays ({})", kMaxRays));
+    } else {
+      fresh.push_back(static_cast<uint32_t>(m.rays.size()));
+      m.rays.push_back({id, origin, to_eigen(it->second.vertex->point()), true});
+      it->second.rays.push_back(fresh.back());
+    }
+  }
+  if (fresh.empty()) return refused;   // nothing changed: no new version
+  std::vector<Cell> changed;
+  m.walk_new_rays(fresh, changed);
+  m.finish_event(changed);
+  return refused;
 }
 
 std::expected<void, std::string> Carver::remove_point(uint32_t id) {

@@ -62,6 +62,9 @@ struct CarveCounters {
   uint64_t unsure_crossings = 0; // ray-cell tests too close to call in floating point (done exactly)
   uint64_t degenerate_walks = 0; // rays through a point or along an edge, searched cell by cell
   uint64_t refill_searches = 0;  // whole stretches of rays in a hole not walked with certainty, tested cell by cell
+  uint64_t hole_stretches = 0;   // stretches of rays re-applied in the holes of insertions and removals
+  uint64_t hole_cells_walked = 0;   // new cells those stretches' walks went through
+  uint64_t hole_rays_measured = 0;  // rays measured in a hole's cells (a cell did not know how they came in)
 };
 
 class Carver {
@@ -78,6 +81,9 @@ class Carver {
   std::vector<std::pair<uint32_t, std::string>> add_points(const std::vector<std::pair<uint32_t, Eigen::Vector3d>>& points);
   // Keyframe camera centre `origin` saw point `id`.
   std::expected<void, std::string> add_ray(uint32_t id, const Eigen::Vector3d& origin);
+  // A keyframe's rays at once, as one version (one surface update for all of them).
+  // Returns the refused rays' points, each with why.
+  std::vector<std::pair<uint32_t, std::string>> add_rays(const Eigen::Vector3d& origin, const std::vector<uint32_t>& ids);
   // Bundle adjustment moved the point: its rays follow it.
   std::expected<void, std::string> move_point(uint32_t id, const Eigen::Vector3d& p);
   // An outlier: the point and its rays go.

@@ -12,6 +12,14 @@ void MapFollower::add_ray(uint32_t point, const Eigen::Vector3d& origin) {
   if (!carver_.add_ray(point, origin)) ++counters_.refused;
 }
 
+// A keyframe's rays as one batch: one version, one surface update.
+void MapFollower::add_rays(const std::vector<uint32_t>& points, const Eigen::Vector3d& origin) {
+  std::vector<uint32_t> held;
+  for (uint32_t p : points)
+    if (carved_at_.contains(p)) held.push_back(p);   // the others were refused when added
+  if (!held.empty()) counters_.refused += carver_.add_rays(origin, held).size();
+}
+
 // A run of new points goes in as one batch, then their rays.
 void MapFollower::add_points(const std::vector<const recon::MapEvent*>& run) {
   std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
@@ -48,7 +56,7 @@ void MapFollower::apply(const std::vector<recon::MapEvent>& events) {
       case K::PointAdded:
         break;   // batched above
       case K::KeyframeAdded:
-        for (uint32_t p : e.points) add_ray(p, e.position);
+        add_rays(e.points, e.position);
         break;
       case K::ObservationAdded:
         add_ray(e.id, e.position);

@@ -30,6 +30,7 @@ class MapFollower {
 
  private:
   void add_ray(uint32_t point, const Eigen::Vector3d& origin);
+  void add_rays(const std::vector<uint32_t>& points, const Eigen::Vector3d& origin);
   void add_points(const std::vector<const recon::MapEvent*>& run);
   WorkingVolume volume_;
   double move_threshold_m_;

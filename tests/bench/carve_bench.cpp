@@ -4,7 +4,8 @@
 // rebuild on the final input (the incremental figure must be at least 20x better at 20k);
 // removing 100 random points and moving 100 points by 5 mm at 20k; mesh extraction and
 // delta; facet count; the median distance of facet centroids to the true surface.
-//   build/bin/carve_bench [--seeds N] [--keyframes K]
+//   build/bin/carve_bench [--seeds N] [--keyframes K] [--rays-one-by-one]
+// (--rays-one-by-one: each ray its own version, as before Carver::add_rays)
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -31,11 +32,13 @@ double percentile(std::vector<double> v, double p) {
 int main(int argc, char** argv) {
   using namespace pd;
   int seeds = 1, keyframes = 200;
+  bool one_by_one = false;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--seeds") && i + 1 < argc) seeds = std::atoi(argv[++i]);
+    if (!std::strcmp(argv[i], "--rays-one-by-one")) one_by_one = true;
+    else if (!std::strcmp(argv[i], "--seeds") && i + 1 < argc) seeds = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--keyframes") && i + 1 < argc) keyframes = std::atoi(argv[++i]);
     else {
-      fmt::print(stderr, "carve_bench: {}: unknown argument (--seeds N, --keyframes K)\n", argv[i]);
+      fmt::print(stderr, "carve_bench: {}: unknown argument (--seeds N, --keyframes K, --rays-one-by-one)\n", argv[i]);
       return 2;
     }
   }
@@ -43,40 +46,55 @@ int main(int argc, char** argv) {
     const auto w = test::make_carving_workload(static_cast<uint32_t>(seed), keyframes);
     carve::Carver c({{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5});
     std::vector<std::pair<size_t, double>> events;   // points after the event, its time
-    std::vector<double> walks, steps, insert_share;
+    std::vector<double> walks, steps, insert_share, ray_ms, stretches, hole_cells;
     size_t points = 0;
     for (const auto& e : w.events) {
-      const auto before = c.counters().ray_walks, cells_before = c.counters().cells_walked;
+      const auto k0 = c.counters();   // walks every cell: outside the timing, once per side
       const auto t = Clock::now();
       std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
       for (uint32_t id : e.new_points) batch.emplace_back(id, w.points[id]);
       (void)c.add_points(batch);
       const double insert_ms = ms_since(t);
-      for (uint32_t id : e.rays) (void)c.add_ray(id, e.camera);
+      if (one_by_one) {
+        for (uint32_t id : e.rays) (void)c.add_ray(id, e.camera);
+      } else {
+        (void)c.add_rays(e.camera, e.rays);   // as the map follower gives a keyframe's
+      }
       events.emplace_back(points += e.new_points.size(), ms_since(t));
       insert_share.push_back(insert_ms / std::max(events.back().second, 1e-9));
-      walks.push_back(static_cast<double>(c.counters().ray_walks - before));
-      steps.push_back(static_cast<double>(c.counters().cells_walked - cells_before));
+      ray_ms.push_back(events.back().second - insert_ms);
+      const auto k1 = c.counters();
+      walks.push_back(static_cast<double>(k1.ray_walks - k0.ray_walks));
+      steps.push_back(static_cast<double>(k1.cells_walked - k0.cells_walked));
+      stretches.push_back(static_cast<double>(k1.hole_stretches - k0.hole_stretches));
+      hole_cells.push_back(static_cast<double>(k1.hole_cells_walked - k0.hole_cells_walked));
     }
     fmt::print("seed {}: {} keyframes, {} points, {} rays, {} cells ({} carved), {} facets\n", seed, w.events.size(),
                c.counters().points, c.counters().rays, c.counters().cells, c.counters().carved_cells,
                c.counters().facets);
     fmt::print("  {} ray-cell tests done exactly, {} rays searched cell by cell, {} stretches in holes tested cell by cell\n",
                c.counters().unsure_crossings, c.counters().degenerate_walks, c.counters().refill_searches);
+    fmt::print("  {} rays measured in a hole (not known by the cells' lists) of {} stretches walked through holes\n",
+               c.counters().hole_rays_measured, c.counters().hole_stretches);
     for (size_t n : {1000u, 5000u, 20000u}) {
-      std::vector<double> win, wk, st, share;
+      std::vector<double> win, wk, st, share, hs, hc, rm;
       for (size_t i = 0; i < events.size(); ++i)
         if (events[i].first > n - 500 && events[i].first <= n) {
           win.push_back(events[i].second);
           wk.push_back(walks[i]);
           st.push_back(steps[i]);
           share.push_back(insert_share[i]);
+          rm.push_back(ray_ms[i]);
+          hs.push_back(stretches[i]);
+          hc.push_back(hole_cells[i]);
         }
       if (win.empty()) continue;
-      fmt::print("  event at {:>5} points: median {:7.2f} ms, p95 {:7.2f} ms ({} events, {:.0f} segment walks through {:.0f} cells "
-                 "each, {:.0f}% in point insertion)\n",
+      fmt::print("  event at {:>5} points: median {:7.2f} ms, p95 {:7.2f} ms ({} events; per event {:.0f} segment walks "
+                 "through {:.0f} cells, {:.0f} stretches re-applied in holes through {:.0f} cells, {:.0f}% in point "
+                 "insertion, rays {:.2f} ms)\n",
                  n, percentile(win, 0.5), percentile(win, 0.95), win.size(), percentile(wk, 0.5), percentile(st, 0.5),
-                 100 * percentile(share, 0.5));
+                 percentile(hs, 0.5), percentile(hc, 0.5), 100 * percentile(share, 0.5),
+                 percentile(rm, 0.5));
     }
     auto t = Clock::now();
     const carve::Carver batch = c.rebuilt();

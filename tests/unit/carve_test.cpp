@@ -18,8 +18,9 @@ namespace {
 
 WorkingVolume bench_volume() { return {{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5}; }
 
-// Feeds keyframe events [from, to), odd ones a point at a time and even ones as a batch
-// (the way the map follower does); rays to points removed earlier (`removed`) are refused.
+// Feeds keyframe events [from, to), odd ones a point and a ray at a time and even ones as
+// batches (the way the map follower does); rays to points removed earlier (`removed`) are
+// refused.
 void apply(Carver& c, const test::CarvingWorkload& w, size_t from, size_t to, const std::set<uint32_t>& removed = {}) {
   for (size_t k = from; k < to; ++k) {
     const auto& e = w.events[k];
@@ -30,7 +31,14 @@ void apply(Carver& c, const test::CarvingWorkload& w, size_t from, size_t to, co
       for (uint32_t id : e.new_points) batch.emplace_back(id, w.points[id]);
       ASSERT_TRUE(c.add_points(batch).empty());
     }
-    for (uint32_t id : e.rays) ASSERT_EQ(c.add_ray(id, e.camera).has_value(), !removed.contains(id)) << id;
+    if (k % 2) {
+      for (uint32_t id : e.rays) ASSERT_EQ(c.add_ray(id, e.camera).has_value(), !removed.contains(id)) << id;
+      continue;
+    }
+    const size_t expected = static_cast<size_t>(std::count_if(e.rays.begin(), e.rays.end(), [&](uint32_t id) { return removed.contains(id); }));
+    const auto refused = c.add_rays(e.camera, e.rays);
+    ASSERT_EQ(refused.size(), expected);
+    for (const auto& [id, why] : refused) ASSERT_TRUE(removed.contains(id)) << why;
   }
 }
 

@@ -106,8 +106,12 @@ TEST(Carve, IncrementalEqualsTheBatchRebuildAfterLargeMoves) {
   ASSERT_GT(c.counters().carved_cells, 500u);
   EXPECT_EQ(c.carved_cells(), batch.carved_cells());
   EXPECT_EQ(facets(c.mesh()), facets(batch.mesh()));
-  // Nearly all of it by the walks, not by the searches that stand in where one is unsure.
+  // Nearly all of it by the walks, not by the searches that stand in where one is unsure,
+  // and most walks through a hole started from what the cells' lists said.
   EXPECT_LT(c.counters().refill_searches, c.counters().rays / 100);
+  EXPECT_GT(c.counters().hole_stretches, 10000u);
+  EXPECT_LT(c.counters().hole_rays_measured, c.counters().hole_stretches / 10)
+      << c.counters().hole_rays_measured << " of " << c.counters().hole_stretches;
 }
 
 TEST_F(CarveWorkload, TheSurfaceIsWithinTwoCentimetresOfTheTruth) {

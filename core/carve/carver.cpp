@@ -44,7 +44,6 @@ struct CellInfo {
   uint32_t fill = 0;            // its index there
   uint8_t listed = 0;           // bit i: facet i is in the surface map (spares a lookup per facet)
   uint32_t refreshed = 0;       // the last event whose end refreshed its facets
-  uint8_t unsorted = 0;         // `rays` may be out of ray order (a hole's refill lists rays as it meets them)
 };
 using Vb = CGAL::Triangulation_vertex_base_with_info_3<uint32_t, K>;
 using Cb = CGAL::Triangulation_cell_base_with_info_3<CellInfo, K, CGAL::Delaunay_triangulation_cell_base_3<K>>;
@@ -260,18 +259,12 @@ struct Carver::Impl {
     return false;
   }
 
-  // Where ray r is in a cell's list, or where it would go: by bisection in a list in ray
-  // order. A short list out of order is scanned (then end()); a long one is sorted first,
-  // once, as the cells near a camera are visited by many moves.
+  // Where ray r is in a cell's list (in ray order), or where it would go.
   static std::vector<uint32_t>::iterator find_ray(CellInfo& info, uint32_t r) {
-    auto& list = info.rays;
-    if (info.unsorted && list.size() <= 32)
-      return std::find_if(list.begin(), list.end(), [r](uint32_t w) { return ray_of(w) == r; });
-    if (info.unsorted) std::sort(list.begin(), list.end()), info.unsorted = 0;   // ids are the high bits
-    return std::lower_bound(list.begin(), list.end(), entry_word(r, 0));
+    return std::lower_bound(info.rays.begin(), info.rays.end(), entry_word(r, 0));
   }
   // Records a ray in the cells it crosses; `changed` collects the cells that became
-  // carved. A new ray is the newest id (appended: a list in order stays so); a ray put back
+  // carved. Ray lists stay sorted: a new ray is the newest id (appended); a ray put back
   // (its point moved) is inserted in order.
   enum class Walk { First, Again };
   void walk(uint32_t r, std::vector<Cell>& changed, Walk mode) {
@@ -286,7 +279,7 @@ struct Carver::Impl {
       auto at = find_ray(c->info(), r);
       if (at != list.end() && ray_of(*at) == r) continue;
       if (list.empty()) changed.push_back(c);
-      list.insert(at, word);   // in order, or at the end of a list out of order
+      list.insert(at, word);
     }
   }
   Cell origin_hint;
@@ -621,9 +614,10 @@ struct Carver::Impl {
     std::vector<Fill> fill;
   } scratch;
   void refill(const std::vector<Cell>& cells, std::vector<Affected>& affected, std::vector<Cell>& touched) {
-    // By ray (in the order first seen, gathered through a per-ray slot), then by where each
-    // part starts, for the measured rays. The new cells' lists so come out of ray order
-    // (find_ray copes).
+    // By ray, then by where each part starts. The distinct rays are found through a
+    // per-ray slot, so only they are sorted (about a third of the parts), then each
+    // measured ray's few parts. (Listing the rays as met instead, with lists out of order,
+    // spared the sort but made moves half as slow again: docs/carving.md.)
     {
       if (ray_slot.size() < rays.size()) ray_slot.resize(rays.size(), {0, 0});
       const uint32_t group_id = ++groupings;
@@ -637,6 +631,7 @@ struct Carver::Impl {
         }
         ++count;
       }
+      std::sort(distinct.begin(), distinct.end());
       uint32_t at = 0;
       for (uint32_t r : distinct) {
         at += ray_slot[r].second;
@@ -718,10 +713,8 @@ struct Carver::Impl {
       if (info.rays.empty()) {
         touched.push_back(f.cell);
         info.rays.reserve(8);   // a new cell takes about ten: spares most regrowth
-      } else if (ray_of(info.rays.back()) > r) {
-        info.unsorted = 1;
       }
-      info.rays.push_back(entry_word(r, walked ? entry : kEntryUnknown));
+      info.rays.push_back(entry_word(r, walked ? entry : kEntryUnknown));   // rays come in order: lists stay sorted
       return true;
     };
     auto in_hole = [&](Cell c) { return !dt.is_infinite(c) && c->info().refill == refill_id; };

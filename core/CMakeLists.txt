@@ -43,7 +43,7 @@ find_package(CGAL REQUIRED)
 add_library(pd_carve STATIC carve/carver.cpp)
 # Its walks' plane tests are most of a keyframe's carving time; -O3 runs them in about 10%
 # fewer instructions.
-set_source_files_properties(carve/carver.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(carve/carver.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")
 target_link_libraries(pd_carve PUBLIC Eigen3::Eigen fmt::fmt PRIVATE CGAL::CGAL)
 target_include_directories(pd_carve PUBLIC ${PROJECT_SOURCE_DIR})
 

@@ -8,6 +8,7 @@
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 #include <CGAL/property_map.h>
+#include <CGAL/hilbert_sort.h>
 #include <CGAL/spatial_sort.h>
 #include <CGAL/Spatial_sort_traits_adapter_3.h>
 
@@ -31,7 +32,7 @@ using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 // knows the face; with it, where a ray comes into a hole is read off the list, not measured.
 constexpr uint32_t kEntryBits = 3;
 constexpr uint32_t kFromOrigin = 4;     // its origin is inside the cell
-constexpr uint32_t kEntryUnknown = 7;   // a test, not a walk, decided the cell
+constexpr uint32_t kEntryUnknown = 7;   // a test decided the cell, or a walk that could not tell the face
 constexpr uint32_t kMaxRays = 1u << (32 - kEntryBits);
 constexpr uint32_t entry_word(uint32_t ray, uint32_t entry) { return ray << kEntryBits | entry; }
 constexpr uint32_t ray_of(uint32_t word) { return word >> kEntryBits; }
@@ -165,9 +166,10 @@ struct Carver::Impl {
     Tetra tetra;
   };
   static constexpr size_t kTetraCacheSize = 4096;   // a power of two
-  std::vector<TetraSlot> tetra_cache = std::vector<TetraSlot>(kTetraCacheSize);
+  std::vector<TetraSlot> tetra_cache;   // allocated on first use (0.8 MB; a batch reference never needs it)
   uint64_t tds_epoch = 1;   // changes with every insertion and removal (cells are reused)
   const Tetra& cached_tetra(Cell c) {
+    if (tetra_cache.empty()) tetra_cache.resize(kTetraCacheSize);
     const void* key = &*c;
     auto& slot = tetra_cache[(reinterpret_cast<uintptr_t>(key) / sizeof(*c)) & (kTetraCacheSize - 1)];
     if (slot.cell != key || slot.epoch != tds_epoch) slot = {key, tds_epoch, tetra(c)};
@@ -522,10 +524,11 @@ struct Carver::Impl {
       for (uint32_t w : c->info().rays) {
         const uint32_t r = ray_of(w);
         if (measured[r] != going) {
-          const int f = static_cast<int>(entry_of(w));
-          const Cell n = c->neighbor(f);
+          const Cell n = entry_known(w) ? c->neighbor(static_cast<int>(entry_of(w))) : dt.infinite_cell();
           if (dt.is_infinite(n)) {
-            out.push_back({r, 0.0, 1.0, true});   // cannot be: the hull is the box; search it all
+            // Cannot be (the hull is the box; the first pass marked every ray with a face not
+            // known), but if it were: search all of the ray.
+            out.push_back({r, 0.0, 1.0, true});
           } else if (n->info().refill != going) {
             Affected a{r, 0.0, 0.0, false, true};
             a.outside = n, a.outside_facet = n->index(c);
@@ -712,7 +715,7 @@ struct Carver::Impl {
       auto& info = f.cell->info();
       if (info.rays.empty()) {
         touched.push_back(f.cell);
-        info.rays.reserve(8);   // a new cell takes about ten: spares most regrowth
+        info.rays.reserve(8);   // new cells take about ten rays at 5k points: spares most regrowth
       }
       info.rays.push_back(entry_word(r, walked ? entry : kEntryUnknown));   // rays come in order: lists stay sorted
       return true;
@@ -966,7 +969,7 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_rays(const Eigen::Vect
     ++m.counters.refused_rays;
     refused.emplace_back(id, fmt::format("carve: ray to point {}: {}", id, why));
   };
-  std::vector<uint32_t> fresh;
+  std::vector<std::pair<Point, uint32_t>> seen;   // the rays' points, and their ids
   for (uint32_t id : ids) {
     auto it = m.points.find(id);
     if (it == m.points.end()) {
@@ -975,13 +978,21 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_rays(const Eigen::Vect
       refuse(id, "camera outside the working volume");
     } else if (to_eigen(it->second.vertex->point()) == origin) {
       refuse(id, "camera at the point");
-    } else if (m.rays.size() >= kMaxRays) {   // ids share a word with the way a ray comes into a cell
+    } else if (m.rays.size() + seen.size() >= kMaxRays) {   // ids share a word with the way a ray comes into a cell
       refuse(id, fmt::format("the map holds its most rays ({})", kMaxRays));
     } else {
-      fresh.push_back(static_cast<uint32_t>(m.rays.size()));
-      m.rays.push_back({id, origin, to_eigen(it->second.vertex->point()), true});
-      it->second.rays.push_back(fresh.back());
+      seen.emplace_back(it->second.vertex->point(), id);
     }
+  }
+  // Walked in the Hilbert order of their points: one walk after another through much the
+  // same cells, still in memory.
+  CGAL::hilbert_sort(seen.begin(), seen.end(),
+                     CGAL::Spatial_sort_traits_adapter_3<K, CGAL::First_of_pair_property_map<std::pair<Point, uint32_t>>>());
+  std::vector<uint32_t> fresh;
+  for (const auto& [p, id] : seen) {
+    fresh.push_back(static_cast<uint32_t>(m.rays.size()));
+    m.rays.push_back({id, origin, to_eigen(p), true});
+    m.points.at(id).rays.push_back(fresh.back());
   }
   if (fresh.empty()) return refused;   // nothing changed: no new version
   std::vector<Cell> changed;

@@ -64,7 +64,7 @@ struct CarveCounters {
   uint64_t refill_searches = 0;  // whole stretches of rays in a hole not walked with certainty, tested cell by cell
   uint64_t hole_stretches = 0;   // stretches of rays re-applied in the holes of insertions and removals
   uint64_t hole_cells_walked = 0;   // new cells those stretches' walks went through
-  uint64_t hole_rays_measured = 0;  // rays measured in a hole's cells (a cell did not know how they came in)
+  uint64_t hole_rays_measured = 0;  // rays measured in a hole's cells (a cell did not know how they came in, or held their origin)
 };
 
 class Carver {

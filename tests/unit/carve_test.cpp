@@ -196,6 +196,24 @@ TEST(Carve, BadInputIsRefusedAndChangesNothing) {
   const auto v = c.version();
   EXPECT_EQ(c.add_points({{9, {NAN, 0, 0}}}).size(), 1u);
   EXPECT_EQ(c.version(), v);   // nothing went in: no new version
+
+  // A keyframe's rays: each bad one refused by its point, saying why; the good ones go in,
+  // as one version.
+  const Eigen::Vector3d camera(0.1, 0.2, 0.0);   // at point 1
+  const auto rays_before = c.counters().rays;
+  const auto at_point = c.add_rays(camera, {1, 5, 9, 8});
+  ASSERT_EQ(at_point.size(), 2u);
+  EXPECT_EQ(at_point[0].first, 1u);
+  EXPECT_NE(at_point[0].second.find("camera at the point"), std::string::npos) << at_point[0].second;
+  EXPECT_EQ(at_point[1].first, 9u);
+  EXPECT_NE(at_point[1].second.find("no such point"), std::string::npos) << at_point[1].second;
+  EXPECT_EQ(c.counters().rays, rays_before + 2);
+  EXPECT_EQ(c.version(), v + 1);
+  const auto outside = c.add_rays({0, 0, 5}, {1, 5});
+  ASSERT_EQ(outside.size(), 2u);
+  EXPECT_NE(outside[0].second.find("camera outside the working volume"), std::string::npos) << outside[0].second;
+  EXPECT_EQ(c.version(), v + 1);   // all refused: no new version
+  EXPECT_EQ(c.counters().rays, rays_before + 2);
 }
 
 TEST(Carve, CoplanarPointsAndSingleObservationsStillCarve) {

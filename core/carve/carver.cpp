@@ -915,17 +915,28 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_points(
     ++m.counters.refused_points;
     refused.emplace_back(id, fmt::format("carve: point {}: {}", id, why));
   };
-  // In space-filling-curve order: each point is located from the last one's cells.
+  // In space-filling-curve order: each point is located from the last one's cells (below).
   std::vector<size_t> order(batch.size());
   std::iota(order.begin(), order.end(), size_t{0});
   std::vector<Point> where(batch.size(), Point(0, 0, 0));
   for (size_t i = 0; i < batch.size(); ++i)
     if (batch[i].second.allFinite()) where[i] = to_cgal(batch[i].second);
-  // An id twice in one batch: the first, in the caller's order, is the one that counts.
+  // An id twice in one batch, or two points at one place: the first, in the caller's
+  // order, is the one that counts (whatever order they go in).
   std::unordered_set<uint32_t> seen;
   std::vector<bool> repeated(batch.size(), false);
   for (size_t i = 0; i < batch.size(); ++i) repeated[i] = !seen.insert(batch[i].first).second;
-  CGAL::spatial_sort(order.begin(), order.end(),
+  std::map<std::array<double, 3>, uint32_t> first_at;
+  std::vector<std::optional<uint32_t>> shadowed(batch.size());   // the point it coincides with
+  for (size_t i = 0; i < batch.size(); ++i) {
+    const auto& [id, p] = batch[i];
+    if (id >= kFirstBoxId || repeated[i] || m.points.contains(id) || !m.inside(p)) continue;
+    const auto [it, first] = first_at.emplace(std::array<double, 3>{p.x(), p.y(), p.z()}, id);
+    if (!first) shadowed[i] = it->second;
+  }
+  // Hilbert order, not CGAL's randomized one: the holes of one point after another then
+  // meet the same cells and rays while they are in cache.
+  CGAL::hilbert_sort(order.begin(), order.end(),
                      CGAL::Spatial_sort_traits_adapter_3<K, CGAL::Pointer_property_map<Point>::type>(
                          CGAL::make_property_map(where)));
   std::vector<Cell> touched;
@@ -941,6 +952,10 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_points(
     }
     if (!m.inside(p)) {
       refuse(id, fmt::format("({:.3f}, {:.3f}, {:.3f}) is outside the working volume", p.x(), p.y(), p.z()));
+      continue;
+    }
+    if (shadowed[i]) {
+      refuse(id, fmt::format("coincides with point {}", *shadowed[i]));
       continue;
     }
     const auto c = m.locate_new(where[i]);

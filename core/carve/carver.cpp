@@ -190,11 +190,7 @@ struct Carver::Impl {
     if (!origin_hint_ok()) origin_hint = hint;
     std::vector<Crossed> out;
     if (!reference && walk_from_origin(ray, out)) return out;
-    return traversed_cells(ray);
-  }
-  // The same by CGAL's traverser and the exact test, and a search where those leave doubt.
-  std::vector<Crossed> traversed_cells(const RayRecord& ray) {
-    std::vector<Crossed> out;
+    out.clear();
     const uint64_t unsure = counters.unsure_crossings;
     const Vertex end = points.at(ray.point).vertex;
     bool first = true, doubt = false;
@@ -290,13 +286,6 @@ struct Carver::Impl {
   // hold a newer one, which serves as well). The container keeps its blocks until it is
   // cleared, so the slot can be read; TDS::is_cell would search every block for it.
   bool alive(Cell c) const { return dt.tds().cells().is_used(c); }
-
-  // New rays, in ascending order: appended to the lists of the cells they cross. (Walking
-  // them on two threads, as they only read the triangulation, gained nothing measurable on
-  // the 2-core machines here: docs/carving.md.)
-  void walk_new_rays(const std::vector<uint32_t>& fresh, std::vector<Cell>& changed) {
-    for (uint32_t r : fresh) walk(r, changed, Walk::First);
-  }
 
   // Takes a ray out of every cell it crosses; `changed` collects those no longer carved.
   void unwalk(uint32_t r, std::vector<Cell>& changed) {
@@ -915,50 +904,38 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_points(
     ++m.counters.refused_points;
     refused.emplace_back(id, fmt::format("carve: point {}: {}", id, why));
   };
-  // In space-filling-curve order: each point is located from the last one's cells (below).
-  std::vector<size_t> order(batch.size());
-  std::iota(order.begin(), order.end(), size_t{0});
-  std::vector<Point> where(batch.size(), Point(0, 0, 0));
-  for (size_t i = 0; i < batch.size(); ++i)
-    if (batch[i].second.allFinite()) where[i] = to_cgal(batch[i].second);
-  // An id twice in one batch, or two points at one place: the first, in the caller's
-  // order, is the one that counts (whatever order they go in).
-  std::unordered_set<uint32_t> seen;
-  std::vector<bool> repeated(batch.size(), false);
-  for (size_t i = 0; i < batch.size(); ++i) repeated[i] = !seen.insert(batch[i].first).second;
+  // Checked in the caller's order, so that of an id given twice, or of two points at one
+  // place, the first is the one that counts, whatever order they then go in.
+  std::unordered_set<uint32_t> ids;
   std::map<std::array<double, 3>, uint32_t> first_at;
-  std::vector<std::optional<uint32_t>> shadowed(batch.size());   // the point it coincides with
+  std::vector<size_t> order;   // the points that pass
+  std::vector<Point> where(batch.size(), Point(0, 0, 0));
   for (size_t i = 0; i < batch.size(); ++i) {
     const auto& [id, p] = batch[i];
-    if (id >= kFirstBoxId || repeated[i] || m.points.contains(id) || !m.inside(p)) continue;
-    const auto [it, first] = first_at.emplace(std::array<double, 3>{p.x(), p.y(), p.z()}, id);
-    if (!first) shadowed[i] = it->second;
+    const bool repeated = !ids.insert(id).second;
+    if (id >= kFirstBoxId) {
+      refuse(id, "id is reserved for the working volume's corners");
+    } else if (repeated || m.points.contains(id)) {
+      refuse(id, repeated ? "given twice in one batch" : "already in the map (move it instead)");
+    } else if (!m.inside(p)) {
+      refuse(id, fmt::format("({:.3f}, {:.3f}, {:.3f}) is outside the working volume", p.x(), p.y(), p.z()));
+    } else if (const auto [it, first] = first_at.emplace(std::array<double, 3>{p.x(), p.y(), p.z()}, id); !first) {
+      refuse(id, fmt::format("coincides with point {}", it->second));
+    } else {
+      where[i] = to_cgal(p);
+      order.push_back(i);
+    }
   }
-  // Hilbert order, not CGAL's randomized one: the holes of one point after another then
-  // meet the same cells and rays while they are in cache.
+  // In Hilbert order, not CGAL's randomized one: each point is located from the last one's
+  // cells, and the holes of one point after another meet the same cells and rays while they
+  // are in cache.
   CGAL::hilbert_sort(order.begin(), order.end(),
                      CGAL::Spatial_sort_traits_adapter_3<K, CGAL::Pointer_property_map<Point>::type>(
                          CGAL::make_property_map(where)));
   std::vector<Cell> touched;
   for (size_t i : order) {
-    const auto& [id, p] = batch[i];
-    if (id >= kFirstBoxId) {
-      refuse(id, "id is reserved for the working volume's corners");
-      continue;
-    }
-    if (m.points.contains(id) || repeated[i]) {
-      refuse(id, repeated[i] ? "given twice in one batch" : "already in the map (move it instead)");
-      continue;
-    }
-    if (!m.inside(p)) {
-      refuse(id, fmt::format("({:.3f}, {:.3f}, {:.3f}) is outside the working volume", p.x(), p.y(), p.z()));
-      continue;
-    }
-    if (shadowed[i]) {
-      refuse(id, fmt::format("coincides with point {}", *shadowed[i]));
-      continue;
-    }
-    const auto c = m.locate_new(where[i]);
+    const uint32_t id = batch[i].first;
+    const auto c = m.locate_new(where[i]);   // on a point already in the map: refused
     if (!c) {
       refuse(id, c.error());
       continue;
@@ -984,7 +961,8 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_rays(const Eigen::Vect
     ++m.counters.refused_rays;
     refused.emplace_back(id, fmt::format("carve: ray to point {}: {}", id, why));
   };
-  std::vector<std::pair<Point, uint32_t>> seen;   // the rays' points, and their ids
+  using Held = decltype(m.points)::value_type;   // a point's id and record
+  std::vector<std::pair<Point, Held*>> seen;     // the rays' points
   for (uint32_t id : ids) {
     auto it = m.points.find(id);
     if (it == m.points.end()) {
@@ -996,22 +974,24 @@ std::vector<std::pair<uint32_t, std::string>> Carver::add_rays(const Eigen::Vect
     } else if (m.rays.size() + seen.size() >= kMaxRays) {   // ids share a word with the way a ray comes into a cell
       refuse(id, fmt::format("the map holds its most rays ({})", kMaxRays));
     } else {
-      seen.emplace_back(it->second.vertex->point(), id);
+      seen.emplace_back(it->second.vertex->point(), &*it);
     }
   }
   // Walked in the Hilbert order of their points: one walk after another through much the
   // same cells, still in memory.
   CGAL::hilbert_sort(seen.begin(), seen.end(),
-                     CGAL::Spatial_sort_traits_adapter_3<K, CGAL::First_of_pair_property_map<std::pair<Point, uint32_t>>>());
-  std::vector<uint32_t> fresh;
-  for (const auto& [p, id] : seen) {
-    fresh.push_back(static_cast<uint32_t>(m.rays.size()));
-    m.rays.push_back({id, origin, to_eigen(p), true});
-    m.points.at(id).rays.push_back(fresh.back());
-  }
-  if (fresh.empty()) return refused;   // nothing changed: no new version
+                     CGAL::Spatial_sort_traits_adapter_3<K, CGAL::First_of_pair_property_map<std::pair<Point, Held*>>>());
+  if (seen.empty()) return refused;   // nothing changed: no new version
+  // Appended in ascending order to the lists of the cells they cross. (Walking them on two
+  // threads, as they only read the triangulation, gained nothing measurable on the 2-core
+  // machines here: docs/carving.md.)
   std::vector<Cell> changed;
-  m.walk_new_rays(fresh, changed);
+  for (const auto& [p, held] : seen) {
+    const auto r = static_cast<uint32_t>(m.rays.size());
+    m.rays.push_back({held->first, origin, to_eigen(p), true});
+    held->second.rays.push_back(r);
+    m.walk(r, changed, Impl::Walk::First);
+  }
   m.finish_event(changed);
   return refused;
 }

@@ -45,8 +45,12 @@ int main(int argc, char** argv) {
   for (int seed = 1; seed <= seeds; ++seed) {
     const auto w = test::make_carving_workload(static_cast<uint32_t>(seed), keyframes);
     carve::Carver c({{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5});
-    std::vector<std::pair<size_t, double>> events;   // points after the event, its time
-    std::vector<double> walks, steps, insert_share, ray_ms, stretches, hole_cells;
+    struct Event {
+      size_t points;   // after it
+      double ms, insert_ms;
+      double walks, cells_walked, stretches, hole_cells;   // the counters' growth over it
+    };
+    std::vector<Event> events;
     size_t points = 0;
     for (const auto& e : w.events) {
       const auto k0 = c.counters();   // walks every cell: outside the timing, once per side
@@ -60,14 +64,12 @@ int main(int argc, char** argv) {
       } else {
         (void)c.add_rays(e.camera, e.rays);   // as the map follower gives a keyframe's
       }
-      events.emplace_back(points += e.new_points.size(), ms_since(t));
-      insert_share.push_back(insert_ms / std::max(events.back().second, 1e-9));
-      ray_ms.push_back(events.back().second - insert_ms);
+      const double ms = ms_since(t);
       const auto k1 = c.counters();
-      walks.push_back(static_cast<double>(k1.ray_walks - k0.ray_walks));
-      steps.push_back(static_cast<double>(k1.cells_walked - k0.cells_walked));
-      stretches.push_back(static_cast<double>(k1.hole_stretches - k0.hole_stretches));
-      hole_cells.push_back(static_cast<double>(k1.hole_cells_walked - k0.hole_cells_walked));
+      auto grew = [](uint64_t a, uint64_t b) { return static_cast<double>(b - a); };
+      events.push_back({points += e.new_points.size(), ms, insert_ms, grew(k0.ray_walks, k1.ray_walks),
+                        grew(k0.cells_walked, k1.cells_walked), grew(k0.hole_stretches, k1.hole_stretches),
+                        grew(k0.hole_cells_walked, k1.hole_cells_walked)});
     }
     fmt::print("seed {}: {} keyframes, {} points, {} rays, {} cells ({} carved), {} facets\n", seed, w.events.size(),
                c.counters().points, c.counters().rays, c.counters().cells, c.counters().carved_cells,
@@ -77,29 +79,30 @@ int main(int argc, char** argv) {
     fmt::print("  {} rays measured in a hole (not known by the cells' lists) of {} stretches walked through holes\n",
                c.counters().hole_rays_measured, c.counters().hole_stretches);
     for (size_t n : {1000u, 5000u, 20000u}) {
-      std::vector<double> win, wk, st, share, hs, hc, rm;
-      for (size_t i = 0; i < events.size(); ++i)
-        if (events[i].first > n - 500 && events[i].first <= n) {
-          win.push_back(events[i].second);
-          wk.push_back(walks[i]);
-          st.push_back(steps[i]);
-          share.push_back(insert_share[i]);
-          rm.push_back(ray_ms[i]);
-          hs.push_back(stretches[i]);
-          hc.push_back(hole_cells[i]);
-        }
+      std::vector<Event> win;
+      for (const auto& e : events)
+        if (e.points > n - 500 && e.points <= n) win.push_back(e);
       if (win.empty()) continue;
+      auto median = [&](auto&& of) {
+        std::vector<double> v;
+        for (const auto& e : win) v.push_back(of(e));
+        return percentile(v, 0.5);
+      };
+      std::vector<double> ms;
+      for (const auto& e : win) ms.push_back(e.ms);
       fmt::print("  event at {:>5} points: median {:7.2f} ms, p95 {:7.2f} ms ({} events; per event {:.0f} segment walks "
                  "through {:.0f} cells, {:.0f} stretches re-applied in holes through {:.0f} cells, {:.0f}% in point "
                  "insertion, rays {:.2f} ms)\n",
-                 n, percentile(win, 0.5), percentile(win, 0.95), win.size(), percentile(wk, 0.5), percentile(st, 0.5),
-                 percentile(hs, 0.5), percentile(hc, 0.5), 100 * percentile(share, 0.5),
-                 percentile(rm, 0.5));
+                 n, percentile(ms, 0.5), percentile(ms, 0.95), win.size(), median([](const Event& e) { return e.walks; }),
+                 median([](const Event& e) { return e.cells_walked; }), median([](const Event& e) { return e.stretches; }),
+                 median([](const Event& e) { return e.hole_cells; }),
+                 100 * median([](const Event& e) { return e.insert_ms / std::max(e.ms, 1e-9); }),
+                 median([](const Event& e) { return e.ms - e.insert_ms; }));
     }
     auto t = Clock::now();
     const carve::Carver batch = c.rebuilt();
     const double rebuild = ms_since(t);
-    const double last = percentile({events.back().second}, 0.5);
+    const double last = events.back().ms;
     fmt::print("  batch rebuild at {} points: {:.0f} ms ({:.0f}x the last event)\n", c.counters().points, rebuild,
                rebuild / std::max(last, 1e-9));
     t = Clock::now();

@@ -24,6 +24,9 @@ target_include_directories(pd_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 set(PD_TEST_LIBS pd_carve pd_test_support)
 pd_test(carve_test unit/carve_test.cpp)
 
+set(PD_TEST_LIBS pd_carve_follower pd_test_support)
+pd_test(map_follower_test unit/map_follower_test.cpp)
+
 set(PD_TEST_LIBS pd_predict)
 pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp unit/mode_selector_test.cpp
         unit/point_surface_test.cpp)

@@ -29,14 +29,25 @@ struct Stream {
   }
 };
 
+// A keyframe's new points with their positions, and the points it sees again.
+std::vector<std::pair<uint32_t, Eigen::Vector3d>> new_points(const test::CarvingWorkload& w, const test::CarvingEvent& kf) {
+  std::vector<std::pair<uint32_t, Eigen::Vector3d>> out;
+  for (uint32_t id : kf.new_points) out.emplace_back(id, w.points[id]);
+  return out;
+}
+std::vector<uint32_t> reobserved(const test::CarvingEvent& kf) {
+  std::vector<uint32_t> out;
+  for (uint32_t id : kf.rays)
+    if (std::find(kf.new_points.begin(), kf.new_points.end(), id) == kf.new_points.end()) out.push_back(id);
+  return out;
+}
+
 Stream keyframes(const test::CarvingWorkload& w, size_t n) {
   Stream s;
   for (size_t k = 0; k < n; ++k) {
     const auto& kf = w.events[k];
     for (uint32_t id : kf.new_points) s.push(K::PointAdded, id, w.points[id]).observers = {kf.camera};
-    auto& e = s.push(K::KeyframeAdded, static_cast<uint32_t>(k), kf.camera);
-    for (uint32_t id : kf.rays)
-      if (std::find(kf.new_points.begin(), kf.new_points.end(), id) == kf.new_points.end()) e.points.push_back(id);
+    s.push(K::KeyframeAdded, static_cast<uint32_t>(k), kf.camera).points = reobserved(kf);
   }
   return s;
 }
@@ -47,14 +58,9 @@ Carver direct(const test::CarvingWorkload& w, size_t n) {
   Carver c(volume());
   for (size_t k = 0; k < n; ++k) {
     const auto& kf = w.events[k];
-    std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
-    std::vector<uint32_t> seen;
-    for (uint32_t id : kf.new_points) batch.emplace_back(id, w.points[id]);
-    EXPECT_TRUE(c.add_points(batch).empty());
+    EXPECT_TRUE(c.add_points(new_points(w, kf)).empty());
     for (uint32_t id : kf.new_points) EXPECT_TRUE(c.add_ray(id, kf.camera));
-    for (uint32_t id : kf.rays)
-      if (std::find(kf.new_points.begin(), kf.new_points.end(), id) == kf.new_points.end()) seen.push_back(id);
-    EXPECT_TRUE(c.add_rays(kf.camera, seen).empty());
+    EXPECT_TRUE(c.add_rays(kf.camera, reobserved(kf)).empty());
   }
   return c;
 }
@@ -157,9 +163,7 @@ TEST_F(MapFollowerTest, AMapResetStartsTheCarvingAfresh) {
   f.apply(s.events);
 
   Carver ref(volume());
-  std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
-  for (uint32_t id : kf.new_points) batch.emplace_back(id, w->points[id]);
-  ASSERT_TRUE(ref.add_points(batch).empty());
+  ASSERT_TRUE(ref.add_points(new_points(*w, kf)).empty());
   for (uint32_t id : kf.new_points) ASSERT_TRUE(ref.add_ray(id, kf.camera));
   EXPECT_EQ(f.carver().counters().points, kf.new_points.size());
   EXPECT_EQ(f.carver().counters().rays, kf.new_points.size());

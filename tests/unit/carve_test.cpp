@@ -216,6 +216,38 @@ TEST(Carve, BadInputIsRefusedAndChangesNothing) {
   EXPECT_EQ(c.counters().rays, rays_before + 2);
 }
 
+// A batch whose points' holes overlap (clusters of points millimetres apart): each hole
+// takes in cells the batch made just before, with the rays the last insertion put back.
+TEST(Carve, ABatchOfPointsWithOverlappingHolesEqualsTheBatchRebuild) {
+  const auto w = test::make_carving_workload(3, 40);
+  Carver c(bench_volume());
+  apply(c, w, 0, 30);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0, 0.003);
+  std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
+  uint32_t next_id = static_cast<uint32_t>(w.points.size());
+  std::vector<std::pair<Eigen::Vector3d, std::vector<uint32_t>>> rays;   // camera, points
+  for (size_t k = 30; k < 40; ++k) {
+    const auto& e = w.events[k];
+    for (uint32_t id : e.new_points) batch.emplace_back(id, w.points[id]);
+    std::vector<uint32_t> seen = e.rays;
+    for (size_t i = 0; i < e.new_points.size(); i += 10)   // a cluster around every tenth new point
+      for (int j = 0; j < 3; ++j) {
+        batch.emplace_back(next_id, w.points[e.new_points[i]] + Eigen::Vector3d(n(rng), n(rng), n(rng)));
+        seen.push_back(next_id++);
+      }
+    rays.emplace_back(e.camera, seen);
+  }
+  const CarveCounters before = c.counters();
+  ASSERT_TRUE(c.add_points(batch).empty());
+  EXPECT_GT(c.counters().hole_stretches - before.hole_stretches, 1000u);
+  EXPECT_EQ(c.carved_cells(), c.rebuilt().carved_cells());
+  for (const auto& [camera, ids] : rays) ASSERT_TRUE(c.add_rays(camera, ids).empty());
+  const Carver batch_rebuilt = c.rebuilt();
+  EXPECT_EQ(c.carved_cells(), batch_rebuilt.carved_cells());
+  EXPECT_EQ(facets(c.mesh()), facets(batch_rebuilt.mesh()));
+}
+
 TEST(Carve, CoplanarPointsAndSingleObservationsStillCarve) {
   // All points on one plane at first (a flat table): the box corners keep it 3D.
   Carver c({{-1, -1, -1}, {1, 1, 1}, 0.5});
@@ -280,6 +312,28 @@ TEST(Carve, NearDegenerateGeometryStillEqualsTheBatchRebuild) {
   EXPECT_EQ(c.carved_cells(), c.rebuilt().carved_cells());
   EXPECT_GT(c.counters().carved_cells, 100u);
   EXPECT_GT(c.counters().unsure_crossings, 0u);
+}
+
+TEST(Carve, ABatchIntoACarvedNearDegenerateLatticeEqualsTheBatchRebuild) {
+  // Every other point one at a time with its rays, then the rest as one batch: its holes
+  // meet rays through points and along facets, too close to call in floating point.
+  const Lattice l = lattice(1e-9);
+  Carver c({{-1, -1, -1}, {1, 1, 1}, 0.5});
+  std::vector<std::pair<uint32_t, Eigen::Vector3d>> rest;
+  for (const auto& [i, p] : l.points) {
+    if (i % 2) {
+      rest.emplace_back(i, p);
+      continue;
+    }
+    ASSERT_TRUE(c.add_point(i, p));
+    for (const auto& o : l.cameras) ASSERT_TRUE(c.add_ray(i, o));
+  }
+  ASSERT_GT(c.counters().carved_cells, 50u);
+  ASSERT_TRUE(c.add_points(rest).empty());
+  EXPECT_EQ(c.carved_cells(), c.rebuilt().carved_cells());
+  for (const auto& [i, p] : rest)
+    for (const auto& o : l.cameras) ASSERT_TRUE(c.add_ray(i, o));
+  EXPECT_EQ(c.carved_cells(), c.rebuilt().carved_cells());
 }
 
 TEST(Carve, OnDegenerateGeometryTheBatchCarvingDoesNotDependOnOrder) {

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <random>
 
 #include <fmt/format.h>
@@ -42,6 +43,11 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  // Per window: each seed's median, and every event of every seed (a window holds only five
+  // events, so one seed's median swings from run to run; the pooled figure is the steadier).
+  std::map<size_t, std::vector<double>> seed_medians, pooled;
+  double all_ms = 0;   // every event of every seed: the steadiest figure to compare versions by
+  size_t all_events = 0;
   for (int seed = 1; seed <= seeds; ++seed) {
     const auto w = test::make_carving_workload(static_cast<uint32_t>(seed), keyframes);
     carve::Carver c({{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5});
@@ -74,6 +80,11 @@ int main(int argc, char** argv) {
     fmt::print("seed {}: {} keyframes, {} points, {} rays, {} cells ({} carved), {} facets\n", seed, w.events.size(),
                c.counters().points, c.counters().rays, c.counters().cells, c.counters().carved_cells,
                c.counters().facets);
+    double total = 0;
+    for (const auto& e : events) total += e.ms;
+    all_ms += total, all_events += events.size();
+    fmt::print("  all {} events: {:.0f} ms, {:.2f} ms each on average\n", events.size(), total,
+               total / static_cast<double>(std::max<size_t>(events.size(), 1)));
     fmt::print("  {} ray-cell tests done exactly, {} rays searched cell by cell, {} stretches in holes tested cell by cell\n",
                c.counters().unsure_crossings, c.counters().degenerate_walks, c.counters().refill_searches);
     fmt::print("  {} rays measured in a hole (not known by the cells' lists) of {} stretches walked through holes\n",
@@ -90,6 +101,8 @@ int main(int argc, char** argv) {
       };
       std::vector<double> ms;
       for (const auto& e : win) ms.push_back(e.ms);
+      seed_medians[n].push_back(percentile(ms, 0.5));
+      pooled[n].insert(pooled[n].end(), ms.begin(), ms.end());
       fmt::print("  event at {:>5} points: median {:7.2f} ms, p95 {:7.2f} ms ({} events; per event {:.0f} segment walks "
                  "through {:.0f} cells, {:.0f} stretches re-applied in holes through {:.0f} cells, {:.0f}% in point "
                  "insertion, rays {:.2f} ms)\n",
@@ -139,6 +152,17 @@ int main(int argc, char** argv) {
     fmt::print("  delta over those 200 events: +{} -{} facets in {:.2f} ms\n", delta.added.size(), delta.removed.size(),
                delta_ms);
     (void)batch;
+  }
+  if (seeds > 1) {
+    fmt::print("{} seeds, all {} events: {:.2f} ms each on average\n", seeds, all_events,
+               all_ms / static_cast<double>(std::max<size_t>(all_events, 1)));
+    for (const auto& [n, medians] : seed_medians) {
+      const auto [lo, hi] = std::minmax_element(medians.begin(), medians.end());
+      fmt::print("{} seeds, event at {:>5} points: the seeds' medians {:.2f} ms (median), {:.2f} to {:.2f} ms; all {} "
+                 "events: median {:.2f} ms, p95 {:.2f} ms\n",
+                 seeds, n, percentile(medians, 0.5), *lo, *hi, pooled[n].size(), percentile(pooled[n], 0.5),
+                 percentile(pooled[n], 0.95));
+    }
   }
   return 0;
 }

@@ -22,7 +22,7 @@ struct ReceivedFrame {
   geo::Pose T_world_camera;            // at capture
   TimePoint capture_time{};            // the remote site's clock
   uint32_t sequence = 0;
-  std::optional<TimePoint> local_capture_time;   // capture_time in this site's clock, once the link knows the offset
+  std::optional<TimePoint> local_capture_time = {};   // capture_time in this site's clock, once the link knows the offset
 };
 
 enum class Mode { Delayed, Plane, Structure, Model };

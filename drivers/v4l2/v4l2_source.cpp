@@ -30,16 +30,6 @@ std::string ioctl_error(const std::string& path, const char* name) {
 
 std::string text(const uint8_t* s, size_t n) { return std::string(reinterpret_cast<const char*>(s), strnlen(reinterpret_cast<const char*>(s), n)); }
 
-uint32_t fourcc_for(PixelFormat f) {
-  switch (f) {
-    case PixelFormat::Yuyv: return V4L2_PIX_FMT_YUYV;
-    case PixelFormat::Mjpeg: return V4L2_PIX_FMT_MJPEG;
-    case PixelFormat::Rgb24: return V4L2_PIX_FMT_RGB24;
-    case PixelFormat::Grey: return V4L2_PIX_FMT_GREY;
-  }
-  return 0;
-}
-
 std::vector<V4l2Format> enum_formats(int fd) {
   std::vector<V4l2Format> out;
   for (uint32_t i = 0;; ++i) {

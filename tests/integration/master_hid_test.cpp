@@ -43,8 +43,8 @@ drivers::HidMatch bridge_ids() {
 // moving. Every move is continuous, as a hand's is (the driver drops reports that are not).
 struct Hand {
   TimePoint t0;
-  std::optional<double> inkwell_from, inkwell_until;   // s: a return to the inkwell and back out
-  std::vector<std::pair<double, double>> button2;      // s: when the second button is held
+  std::optional<double> inkwell_from = {}, inkwell_until = {};   // s: a return to the inkwell and back out
+  std::vector<std::pair<double, double>> button2 = {};           // s: when the second button is held
   static constexpr double kLift = 0.2;                 // s to move between the inkwell and the work pose
   drivers::PhantomJoints at(TimePoint t) const {
     const double s = seconds(t - t0);

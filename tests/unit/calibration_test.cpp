@@ -57,8 +57,11 @@ TEST(CameraCalibration, RecoversTheLensFromRenderedChessboards) {
   EXPECT_NEAR(k.cy, truth.cy, 0.005 * truth.cy);
   EXPECT_NEAR(k.k1, truth.k1, 0.02);
   EXPECT_LT(r->rms_px, 0.3);
-  for (const auto& v : r->views)
-    if (v.found) EXPECT_LT(v.rms_px, 0.5) << v.name;
+  for (const auto& v : r->views) {
+    if (v.found) {
+      EXPECT_LT(v.rms_px, 0.5) << v.name;
+    }
+  }
   // The first view's board pose comes back too (for hand-eye).
   const geo::Pose T0 = board_pose(0, 0, 0, 0, 0.42);
   EXPECT_LT((r->views[0].T_camera_board.translation() - T0.translation()).norm(), 0.002);

@@ -170,10 +170,12 @@ TEST(GarbageInput, ThePhantomDriverCountsBadReportsAndGarbageNeverMovesAJointFas
     if (!*s) continue;
     // Whatever is accepted is either continuous with the last accepted sample or flagged as
     // a new start (which re-anchors teleop): garbage never becomes a jump of the stylus.
-    if (last && (**s).lost_before != UINT32_MAX)
-      for (int j = 0; j < 6; ++j)
+    if (last && (**s).lost_before != UINT32_MAX) {
+      for (int j = 0; j < 6; ++j) {
         ASSERT_LE(std::abs((**s).joints[j] - (*last)[j]),
                   drivers::PhantomDriver::kMaxJointSpeed * 1e-3 * ((**s).lost_before + 1.0) + 1e-9);
+      }
+    }
     last = (**s).joints;
   }
   EXPECT_EQ(static_cast<uint64_t>(errors), driver.counters().bad_reports);

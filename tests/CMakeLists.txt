@@ -18,7 +18,7 @@ set(PD_TEST_LIBS pd_geometry pd_teleop pd_link)
 pd_test(core_test unit/geometry_test.cpp unit/teleop_test.cpp unit/link_test.cpp)
 
 add_library(pd_test_support STATIC support/carving_workload.cpp)
-target_link_libraries(pd_test_support PUBLIC Eigen3::Eigen)
+target_link_libraries(pd_test_support PUBLIC Eigen3::Eigen pd_carve)
 target_include_directories(pd_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 
 set(PD_TEST_LIBS pd_carve pd_test_support)

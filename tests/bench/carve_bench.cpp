@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   size_t all_events = 0;
   for (int seed = 1; seed <= seeds; ++seed) {
     const auto w = test::make_carving_workload(static_cast<uint32_t>(seed), keyframes);
-    carve::Carver c({{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5});
+    carve::Carver c(test::carving_volume());
     struct Event {
       size_t points;   // after it
       double ms, insert_ms;
@@ -61,9 +61,7 @@ int main(int argc, char** argv) {
     for (const auto& e : w.events) {
       const auto k0 = c.counters();   // walks every cell: outside the timing, once per side
       const auto t = Clock::now();
-      std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
-      for (uint32_t id : e.new_points) batch.emplace_back(id, w.points[id]);
-      (void)c.add_points(batch);
+      (void)c.add_points(w.batch(e));
       const double insert_ms = ms_since(t);
       if (one_by_one) {
         for (uint32_t id : e.rays) (void)c.add_ray(id, e.camera);

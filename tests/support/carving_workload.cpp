@@ -124,4 +124,12 @@ CarvingWorkload make_carving_workload(uint32_t seed, int keyframes) {
   return w;
 }
 
+std::vector<std::pair<uint32_t, Eigen::Vector3d>> CarvingWorkload::batch(const CarvingEvent& e) const {
+  std::vector<std::pair<uint32_t, Eigen::Vector3d>> out;
+  for (uint32_t id : e.new_points) out.emplace_back(id, points[id]);
+  return out;
+}
+
+carve::WorkingVolume carving_volume() { return {{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5}; }
+
 }  // namespace pd::test

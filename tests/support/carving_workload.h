@@ -4,10 +4,13 @@
 // elevation, and per keyframe 100 new visible points plus 300 re-observations. Used by the
 // carving tests (known surface) and tests/bench/carve_bench.
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
+#include "core/carve/carver.h"
 
 namespace pd::test {
 
@@ -28,8 +31,12 @@ struct CarvingWorkload {
   std::vector<CarvingEvent> events;
   // Distance from p to the true surface (the table top and the boxes' faces).
   double distance_to_surface(const Eigen::Vector3d& p) const;
+  // A keyframe's new points with their positions, as Carver::add_points takes them.
+  std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch(const CarvingEvent& e) const;
 };
 
 CarvingWorkload make_carving_workload(uint32_t seed, int keyframes = 200);
+// The scene and the cameras' circle, with room around them.
+carve::WorkingVolume carving_volume();
 
 }  // namespace pd::test

@@ -16,8 +16,6 @@
 namespace pd::carve {
 namespace {
 
-WorkingVolume bench_volume() { return {{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5}; }
-
 // Feeds keyframe events [from, to), odd ones a point and a ray at a time and even ones as
 // batches (the way the map follower does); rays to points removed earlier (`removed`) are
 // refused.
@@ -27,9 +25,7 @@ void apply(Carver& c, const test::CarvingWorkload& w, size_t from, size_t to, co
     if (k % 2) {
       for (uint32_t id : e.new_points) ASSERT_TRUE(c.add_point(id, w.points[id]));
     } else {
-      std::vector<std::pair<uint32_t, Eigen::Vector3d>> batch;
-      for (uint32_t id : e.new_points) batch.emplace_back(id, w.points[id]);
-      ASSERT_TRUE(c.add_points(batch).empty());
+      ASSERT_TRUE(c.add_points(w.batch(e)).empty());
     }
     if (k % 2) {
       for (uint32_t id : e.rays) ASSERT_EQ(c.add_ray(id, e.camera).has_value(), !removed.contains(id)) << id;
@@ -61,7 +57,7 @@ class CarveWorkload : public ::testing::Test {
 test::CarvingWorkload* CarveWorkload::w = nullptr;
 
 TEST_F(CarveWorkload, IncrementalEqualsTheBatchRebuildAfterAddsMovesAndRemovals) {
-  Carver c(bench_volume());
+  Carver c(test::carving_volume());
   apply(c, *w, 0, 40);
   {
     const Carver batch = c.rebuilt();
@@ -93,7 +89,7 @@ TEST_F(CarveWorkload, IncrementalEqualsTheBatchRebuildAfterAddsMovesAndRemovals)
 // Another seed, and moves of 2 cm: holes of many cells, rays crossing several of them.
 TEST(Carve, IncrementalEqualsTheBatchRebuildAfterLargeMoves) {
   const auto w = test::make_carving_workload(2, 30);
-  Carver c(bench_volume());
+  Carver c(test::carving_volume());
   apply(c, w, 0, 30);
   std::mt19937 rng(5);
   std::vector<uint32_t> ids;
@@ -115,7 +111,7 @@ TEST(Carve, IncrementalEqualsTheBatchRebuildAfterLargeMoves) {
 }
 
 TEST_F(CarveWorkload, TheSurfaceIsWithinTwoCentimetresOfTheTruth) {
-  Carver c(bench_volume());
+  Carver c(test::carving_volume());
   apply(c, *w, 0, 60);
   const Mesh m = c.mesh();
   ASSERT_GT(m.triangles.size(), 2000u);
@@ -137,7 +133,7 @@ TEST_F(CarveWorkload, TheSurfaceIsWithinTwoCentimetresOfTheTruth) {
 }
 
 TEST_F(CarveWorkload, TheDeltaSinceAVersionBringsItsMeshUpToDate) {
-  Carver c(bench_volume());
+  Carver c(test::carving_volume());
   apply(c, *w, 0, 20);
   const uint64_t v = c.version();
   std::set<Triangle> then = facets(c.mesh());
@@ -220,7 +216,7 @@ TEST(Carve, BadInputIsRefusedAndChangesNothing) {
 // takes in cells the batch made just before, with the rays the last insertion put back.
 TEST(Carve, ABatchOfPointsWithOverlappingHolesEqualsTheBatchRebuild) {
   const auto w = test::make_carving_workload(3, 40);
-  Carver c(bench_volume());
+  Carver c(test::carving_volume());
   apply(c, w, 0, 30);
   std::mt19937 rng(7);
   std::normal_distribution<double> n(0, 0.003);
@@ -229,7 +225,8 @@ TEST(Carve, ABatchOfPointsWithOverlappingHolesEqualsTheBatchRebuild) {
   std::vector<std::pair<Eigen::Vector3d, std::vector<uint32_t>>> rays;   // camera, points
   for (size_t k = 30; k < 40; ++k) {
     const auto& e = w.events[k];
-    for (uint32_t id : e.new_points) batch.emplace_back(id, w.points[id]);
+    const auto own = w.batch(e);
+    batch.insert(batch.end(), own.begin(), own.end());
     std::vector<uint32_t> seen = e.rays;
     for (size_t i = 0; i < e.new_points.size(); i += 10)   // a cluster around every tenth new point
       for (int j = 0; j < 3; ++j) {

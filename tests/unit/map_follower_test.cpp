@@ -14,8 +14,6 @@ namespace {
 using recon::MapEvent;
 using K = recon::MapEventKind;
 
-WorkingVolume volume() { return {{-1.2, -1.2, -0.3}, {1.2, 1.2, 1.0}, 0.5}; }
-
 // The map's events for keyframes [0, n): each new point with the keyframe that made it as its
 // one observer, then the keyframe with the points it re-observes.
 struct Stream {
@@ -29,12 +27,7 @@ struct Stream {
   }
 };
 
-// A keyframe's new points with their positions, and the points it sees again.
-std::vector<std::pair<uint32_t, Eigen::Vector3d>> new_points(const test::CarvingWorkload& w, const test::CarvingEvent& kf) {
-  std::vector<std::pair<uint32_t, Eigen::Vector3d>> out;
-  for (uint32_t id : kf.new_points) out.emplace_back(id, w.points[id]);
-  return out;
-}
+// The points a keyframe sees again.
 std::vector<uint32_t> reobserved(const test::CarvingEvent& kf) {
   std::vector<uint32_t> out;
   for (uint32_t id : kf.rays)
@@ -55,10 +48,10 @@ Stream keyframes(const test::CarvingWorkload& w, size_t n) {
 // The same keyframes straight into a carver: a keyframe's points as one batch, their rays, the
 // re-observations as one batch.
 Carver direct(const test::CarvingWorkload& w, size_t n) {
-  Carver c(volume());
+  Carver c(test::carving_volume());
   for (size_t k = 0; k < n; ++k) {
     const auto& kf = w.events[k];
-    EXPECT_TRUE(c.add_points(new_points(w, kf)).empty());
+    EXPECT_TRUE(c.add_points(w.batch(kf)).empty());
     for (uint32_t id : kf.new_points) EXPECT_TRUE(c.add_ray(id, kf.camera));
     EXPECT_TRUE(c.add_rays(kf.camera, reobserved(kf)).empty());
   }
@@ -75,7 +68,7 @@ test::CarvingWorkload* MapFollowerTest::w = nullptr;
 
 TEST_F(MapFollowerTest, CarvesWhatACarverFedTheSamePointsAndRaysCarves) {
   const Stream s = keyframes(*w, 8);
-  MapFollower f(volume());
+  MapFollower f(test::carving_volume());
   f.apply(s.events);
   const Carver ref = direct(*w, 8);
   EXPECT_EQ(f.carver().counters().points, ref.counters().points);
@@ -104,7 +97,7 @@ TEST_F(MapFollowerTest, AppliesMovesAboveTheThresholdRemovalsAndNewObservations)
   s.push(K::PointRemoved, removed, Eigen::Vector3d::Zero());
   s.push(K::ObservationAdded, seen, w->events[5].camera);
   s.push(K::PoseRefined, 0, kf.camera + Eigen::Vector3d(0.01, 0.0, 0.0));   // no ray changes
-  MapFollower f(volume());
+  MapFollower f(test::carving_volume());
   f.apply(s.events);
 
   Carver ref = direct(*w, 6);
@@ -142,7 +135,7 @@ TEST_F(MapFollowerTest, RefusedPointsAreCountedAndTheirLaterEventsIgnored) {
   // A held point moved out of the volume stays where it was.
   const uint32_t held = w->events[0].new_points[5];
   s.push(K::PointMoved, held, far);
-  MapFollower f(volume());
+  MapFollower f(test::carving_volume());
   f.apply(s.events);
 
   Carver ref = direct(*w, 2);
@@ -159,11 +152,11 @@ TEST_F(MapFollowerTest, AMapResetStartsTheCarvingAfresh) {
   s.push(K::MapReset, 0, Eigen::Vector3d::Zero());
   const auto& kf = w->events[3];
   for (uint32_t id : kf.new_points) s.push(K::PointAdded, id, w->points[id]).observers = {kf.camera};
-  MapFollower f(volume());
+  MapFollower f(test::carving_volume());
   f.apply(s.events);
 
-  Carver ref(volume());
-  ASSERT_TRUE(ref.add_points(new_points(*w, kf)).empty());
+  Carver ref(test::carving_volume());
+  ASSERT_TRUE(ref.add_points(w->batch(kf)).empty());
   for (uint32_t id : kf.new_points) ASSERT_TRUE(ref.add_ray(id, kf.camera));
   EXPECT_EQ(f.carver().counters().points, kf.new_points.size());
   EXPECT_EQ(f.carver().counters().rays, kf.new_points.size());

@@ -34,7 +34,7 @@ pd_test(predict_test unit/plane_warp_test.cpp unit/image_quality_test.cpp unit/m
 set(PD_TEST_LIBS pd_mocks pd_drivers)
 pd_test(drivers_mocks_test unit/wam_driver_test.cpp unit/wam_model_test.cpp unit/phantom_driver_test.cpp unit/camera_driver_test.cpp
   unit/phantom_kinematics_test.cpp unit/hid6dof_driver_test.cpp unit/hid_connection_test.cpp
-  unit/mjpeg_decode_test.cpp)
+  unit/mjpeg_decode_test.cpp unit/realtime_stamps_test.cpp)
 
 set(PD_TEST_LIBS pd_mocks pd_drivers)
 pd_test(wam_rig_test integration/wam_rig_test.cpp)
@@ -135,11 +135,14 @@ target_link_libraries(kernel_v4l2_test PRIVATE GTest::gtest_main pd_linux_backen
 # with the test as its console over the network link.
 add_executable(kernel_pd_remote_test kernel/pd_remote_wam_test.cpp)
 target_link_libraries(kernel_pd_remote_test PRIVATE GTest::gtest_main pd_wam_rig pd_link_net)
+# The kernel's own tools as oracles: can-utils against pd-diag's CAN tools.
+add_executable(kernel_can_oracle_test kernel/can_oracle_test.cpp)
+target_link_libraries(kernel_can_oracle_test PRIVATE GTest::gtest_main pd_firmware_iface)
 add_test(NAME kernel_vm_socketcan_hidapi_and_v4l2
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 420 tool:$<TARGET_FILE:pd-mockd> tool:$<TARGET_FILE:pd-diag>
     tool:$<TARGET_FILE:pd-remote>
     $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test> $<TARGET_FILE:kernel_v4l2_test>
-    $<TARGET_FILE:kernel_pd_remote_test>)
+    $<TARGET_FILE:kernel_pd_remote_test> $<TARGET_FILE:kernel_can_oracle_test>)
 # Alone: the guest's emulated CPU keeps the WAM's real-time cycle only when nothing else
 # competes for the host's cores.
 set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 600 COST 5000 RUN_SERIAL TRUE)

@@ -2,6 +2,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <variant>
 
 #include <fmt/format.h>
 
@@ -22,16 +23,47 @@ int usage_error(const std::string& what) {
   return 2;
 }
 
+std::string json_escape(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
+  }
+  return out;
+}
+
 int can_decode(bool json) {
   std::string line;
-  uint64_t number = 0, bad = 0;
+  uint64_t number = 0, bad = 0, fd = 0, comments = 0;
   while (std::getline(std::cin, line)) {
     ++number;
     if (line.empty()) continue;
+    // candump's own notes (DROPCOUNT) and comments go through as they are.
+    if (auto c = fw::candump_comment(line)) {
+      ++comments;
+      if (json) fmt::print("{{\"comment\":\"{}\"}}\n", json_escape(*c));
+      else fmt::print("{}\n", *c);
+      continue;
+    }
     auto l = fw::parse_candump(line);
     if (!l) {
       ++bad;
       fmt::print(stderr, "pd-diag: line {}: {}\n", number, l.error());
+      continue;
+    }
+    const double t = static_cast<double>(l->timestamp_us) * 1e-6;
+    if (l->fd) {
+      // A valid log line, but not the WAM's: the pucks speak classic CAN only.
+      ++fd;
+      const auto& d = *l->fd;
+      const std::string id = d.extended ? fmt::format("{:08X}", d.id) : fmt::format("{:03X}", d.id);
+      if (json)
+        fmt::print(R"({{"time":{:.6f},"interface":"{}","id":"{}","kind":"canfd","len":{},"brs":{},"esi":{},"puck":false}})"
+                   "\n", t, l->interface, id, d.len, (d.flags & fw::kCanFdBrs) != 0, (d.flags & fw::kCanFdEsi) != 0);
+      else
+        fmt::print("{:.6f} {} {}  CAN FD frame, {} bytes{}{}: not puck traffic (the pucks speak classic CAN)\n", t,
+                   l->interface, id, d.len, (d.flags & fw::kCanFdBrs) ? ", bit-rate switch" : "",
+                   (d.flags & fw::kCanFdEsi) ? ", error passive sender" : "");
       continue;
     }
     auto m = fw::puck::describe(l->frame);
@@ -40,7 +72,6 @@ int can_decode(bool json) {
       fmt::print(stderr, "pd-diag: line {}: {}\n", number, m.error());
       continue;
     }
-    const double t = static_cast<double>(l->timestamp_us) * 1e-6;
     if (json) {
       std::string obj = fw::puck::to_json(*m);
       obj.insert(1, fmt::format(R"("time":{:.6f},"interface":"{}","id":"{:03X}",)", t, l->interface, l->frame.id));
@@ -49,6 +80,7 @@ int can_decode(bool json) {
       fmt::print("{:.6f} {} {:03X}  {}\n", t, l->interface, l->frame.id, fw::puck::to_text(*m));
     }
   }
+  if (fd) fmt::print(stderr, "pd-diag: {} CAN FD frames (not puck traffic)\n", fd);
   if (bad) fmt::print(stderr, "pd-diag: {} of {} lines were not puck traffic\n", bad, number);
   return bad ? 1 : 0;
 }
@@ -97,32 +129,64 @@ int dump_sim(DiagBus& b, double duration_s, int64_t count) {
   return 0;
 }
 
-int dump_real(DiagBus& b, double duration_s, int64_t count) {
+int dump_real(DiagBus& b, double duration_s, int64_t count, int64_t rcvbuf) {
   std::signal(SIGINT, [](int) { g_interrupted = 1; });
+  // The kernel doubles what it is asked for its own bookkeeping; less than that is a cap.
+  if (const int granted = b.socketcan->receive_buffer_bytes(); rcvbuf > 0 && granted < 2 * rcvbuf)
+    fmt::print(stderr, "pd-diag: can dump: --rcvbuf {}: the kernel granted a receive queue of {} bytes (capped by "
+                       "net.core.rmem_max; as root the cap does not apply)\n", rcvbuf, granted);
   const auto start = std::chrono::steady_clock::now();
   int64_t printed = 0;
+  uint32_t drops_shown = 0;
   while (!g_interrupted && (count <= 0 || printed < count) &&
          (duration_s <= 0 || std::chrono::steady_clock::now() - start < from_seconds(duration_s))) {
-    auto rx = b.bus().receive(std::chrono::milliseconds(100));
+    // A frame already queued is printed without a flush: under a burst the output goes out in
+    // blocks, not a write per frame (which is what made the kernel drop for us); once the
+    // queue is empty, what was printed is flushed before waiting.
+    auto rx = b.socketcan->receive_any(std::chrono::microseconds(0));
+    if (rx && !*rx) {
+      std::fflush(stdout);
+      rx = b.socketcan->receive_any(std::chrono::milliseconds(100));
+    }
     if (!rx) {
       fmt::print(stderr, "pd-diag: can dump: {}\n", rx.error());
       return 1;
     }
     if (!*rx) continue;
-    // candump -L stamps with the wall clock; the bus gives the kernel's time on the steady clock.
-    const auto age = std::chrono::steady_clock::now() - b.bus().last_receive_time().value_or(std::chrono::steady_clock::now());
-    const auto wall = std::chrono::system_clock::now() - age;
-    print_line(b.interface, std::chrono::duration_cast<std::chrono::microseconds>(wall.time_since_epoch()).count(), **rx);
-    std::fflush(stdout);
+    // The kernel tells its drops with the first frame it queues after them: say so before that
+    // frame, in candump -d's words.
+    if (const uint32_t total = b.socketcan->kernel_drops(); total != drops_shown) {
+      fmt::print("{}\n", fw::format_dropcount(b.interface, total - drops_shown, total));
+      drops_shown = total;
+    }
+    // The kernel's own receive stamp, as candump prints it (the time of the read where the
+    // kernel gave none).
+    const auto stamp = b.socketcan->last_kernel_time().value_or(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()));
+    fw::CandumpLine line{std::chrono::duration_cast<std::chrono::microseconds>(stamp).count(), b.interface, {}};
+    if (const auto* classic = std::get_if<fw::CanFrame>(&**rx)) line.frame = *classic;
+    else line.fd = std::get<fw::CanFdFrame>(**rx);
+    fmt::print("{}\n", fw::format_candump(line));
     ++printed;
   }
+  std::fflush(stdout);
+  if (drops_shown) fmt::print(stderr, "pd-diag: can dump: the kernel dropped {} frames for this dump\n", drops_shown);
   return 0;
 }
 
 int can_send(DiagBus& b, const std::string& frame_text) {
-  auto l = fw::parse_candump("(0.000000) x " + frame_text);
-  if (!l) return usage_error(fmt::format("send: '{}': expected ID#DATA as candump writes it (e.g. 001#05)", frame_text));
-  if (auto s = b.bus().send(l->frame); !s) {
+  auto parsed = fw::parse_cansend(frame_text);
+  if (!parsed) return usage_error("send: " + parsed.error());
+  if (const auto* fd = std::get_if<fw::CanFdFrame>(&*parsed)) {
+    if (!b.socketcan) return usage_error(fmt::format("send: '{}': a CAN FD frame; the simulated WAM bus is classic CAN", frame_text));
+    if (auto s = b.socketcan->send_fd(*fd); !s) {
+      fmt::print(stderr, "pd-diag: can send: {}\n", s.error());
+      return 1;
+    }
+    return 0;
+  }
+  const fw::CanFrame frame = std::get<fw::CanFrame>(*parsed);
+  if (auto s = b.bus().send(frame); !s) {
     fmt::print(stderr, "pd-diag: can send: {}\n", s.error());
     return 1;
   }
@@ -130,7 +194,7 @@ int can_send(DiagBus& b, const std::string& frame_text) {
   // On the simulated bus, show what the nodes answered, as candump -x would.
   SimClock& clock = *b.sim_clock();
   const TimePoint start = clock.now();
-  print_line(b.interface, 0, l->frame, fw::CandumpDirection::Tx);
+  print_line(b.interface, 0, frame, fw::CandumpDirection::Tx);
   const TimePoint end = start + std::chrono::milliseconds(5);
   while (clock.now() < end) {
     auto rx = b.bus().receive(std::chrono::duration_cast<std::chrono::microseconds>(end - clock.now()));
@@ -151,6 +215,7 @@ int can_tool(const std::vector<std::string>& args) {
   std::string bus_spec;
   double duration = -1;
   int64_t count = 0;
+  int64_t rcvbuf = 0;
   std::vector<cli::Flag> flags;
   if (cmd == "decode") {
     flags.push_back({"json", false, "one JSON object a line", [&](const std::string&) -> std::expected<void, std::string> {
@@ -175,6 +240,12 @@ int can_tool(const std::vector<std::string>& args) {
                          count = *c;
                          return {};
                        }});
+      flags.push_back({"rcvbuf", true, "", [&](const std::string& v) -> std::expected<void, std::string> {
+                         auto c = cli::parse_int(v, 1024, int64_t{1} << 30);
+                         if (!c) return std::unexpected(c.error());
+                         rcvbuf = *c;
+                         return {};
+                       }});
     }
   } else {
     return usage_error(fmt::format("'{}': unknown command (decode, dump or send)", cmd));
@@ -187,11 +258,15 @@ int can_tool(const std::vector<std::string>& args) {
                            ? fmt::format("{}: '{}': unexpected argument", cmd, (*positional)[want])
                            : fmt::format("{}: needs the frame to send, ID#DATA", cmd));
   if (cmd == "decode") return can_decode(json);
-  auto bus = open_bus("can " + cmd, bus_spec);
+  // A dump shows every frame on the wire, CAN FD ones too, as candump does.
+  drivers::SocketCanOptions options;
+  options.fd_frames = cmd == "dump";
+  options.receive_buffer_bytes = static_cast<int>(rcvbuf);
+  auto bus = open_bus("can " + cmd, bus_spec, options);
   if (!bus) return bus.error();
   if (cmd == "send") return can_send(*bus, (*positional)[0]);
   if (bus->sim) return dump_sim(*bus, duration < 0 ? 2.0 : duration, count);
-  return dump_real(*bus, duration < 0 ? 0.0 : duration, count);
+  return dump_real(*bus, duration < 0 ? 0.0 : duration, count, rcvbuf);
 }
 
 }  // namespace pd::diag

@@ -6,7 +6,8 @@
 
 namespace pd::diag {
 
-std::expected<DiagBus, int> open_bus(const std::string& what, const std::string& spec) {
+std::expected<DiagBus, int> open_bus(const std::string& what, const std::string& spec,
+                                     const drivers::SocketCanOptions& options) {
   auto fail = [&](int rc, const std::string& why) {
     fmt::print(stderr, "pd-diag: {}: {}\n", what, why);
     return std::unexpected(rc);
@@ -24,8 +25,9 @@ std::expected<DiagBus, int> open_bus(const std::string& what, const std::string&
   }
   if (spec.rfind("socketcan:", 0) == 0) {
     b.interface = spec.substr(10);
-    auto bus = drivers::SocketCanBus::open(b.interface);
+    auto bus = drivers::SocketCanBus::open(b.interface, options);
     if (!bus) return fail(1, bus.error());
+    b.socketcan = bus->get();
     b.real = std::move(*bus);
     b.clock = std::make_unique<SteadyClock>();
     return b;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "drivers/can/can_bus.h"
+#include "drivers/can/socketcan_bus.h"
 #include "drivers/clock.h"
 #include "mocks/wam/sim_arm.h"
 
@@ -18,6 +19,7 @@ struct DiagBus {
   std::unique_ptr<Clock> clock;
   std::unique_ptr<mocks::SimArm> sim;     // only for sim buses
   std::unique_ptr<drivers::CanBus> real;  // only for socketcan buses
+  drivers::SocketCanBus* socketcan = nullptr;   // `real`, with the kernel's stamps and drops
   drivers::CanBus& bus() { return sim ? static_cast<drivers::CanBus&>(sim->bus()) : *real; }
   SimClock* sim_clock() { return sim ? static_cast<SimClock*>(clock.get()) : nullptr; }
 };
@@ -25,7 +27,9 @@ struct DiagBus {
 // Opens the bus `spec` names for the tool command `what` ("can dump"). On failure it prints
 // one line naming the command and returns the exit status: 2 for a missing or malformed
 // --bus, 1 when the interface cannot be opened.
-std::expected<DiagBus, int> open_bus(const std::string& what, const std::string& spec);
+// `options` apply to a socketcan bus (a dump receives CAN FD frames too).
+std::expected<DiagBus, int> open_bus(const std::string& what, const std::string& spec,
+                                     const drivers::SocketCanOptions& options = {});
 
 constexpr const char* kBusHelp =
     "--bus B      socketcan:IFACE (a real interface, e.g. socketcan:can0) or sim, sim:wam4,\n"

@@ -14,12 +14,19 @@ int keygen_tool(const std::vector<std::string>& args);
 
 constexpr const char* kCanUsage =
     "  can decode [--json]            candump log lines on stdin -> decoded puck traffic (from, to,\n"
-    "                                 kind get/set/reply/position/torque, property, value)\n"
-    "  can dump --bus B [--duration S] [--count N]\n"
+    "                                 kind get/set/reply/position/torque, property, value); CAN FD\n"
+    "                                 lines are shown as not puck traffic, DROPCOUNT and '#' lines\n"
+    "                                 pass through\n"
+    "  can dump --bus B [--duration S] [--count N] [--rcvbuf BYTES]\n"
     "                                 the bus's frames in candump -L format until S seconds or N\n"
     "                                 frames; on a sim bus, the simulated WAM being woken, configured\n"
-    "                                 and held by the driver (what a healthy bus looks like)\n"
-    "  can send --bus B ID#DATA       one frame; on a sim bus, prints the replies in candump format\n";
+    "                                 and held by the driver (what a healthy bus looks like); on a\n"
+    "                                 real bus, the kernel's receive stamps and, as candump -d\n"
+    "                                 does, a DROPCOUNT line where the kernel dropped frames;\n"
+    "                                 --rcvbuf: the socket's receive queue (candump -r)\n"
+    "  can send --bus B FRAME         one frame in cansend's syntax (123#11.22, 123#R, 123#R4,\n"
+    "                                 1ABCDEF0#00, 123##1AABB for CAN FD); on a sim bus, prints the\n"
+    "                                 replies in candump format\n";
 constexpr const char* kWamUsage =
     "  wam probe --bus B [--json]     the nodes that answer (pucks 1-7, F/T 8, safety 10): id, role,\n"
     "                                 firmware VERS, STAT; wakes nothing\n"

@@ -245,6 +245,7 @@ std::expected<SimResult, std::string> run_simulation(const SimOptions& o, const 
       {"arm.saturated_torques", double(ac.saturated_torques)},
       {"arm.watchdog_holds", double(ac.watchdog_holds)},
       {"arm.error_frames", double(ac.error_frames)},
+      {"arm.bus_rx_overflows", double(ac.bus_rx_overflows)},
       {"arm.limited_setpoints", double(ac.limited_setpoints)},
       {"can.frames_from_host", double(arm.bus().sim_counters().host_frames)},
       {"can.frames_from_pucks", double(arm.bus().sim_counters().node_frames)},

@@ -123,6 +123,18 @@ std::expected<std::unique_ptr<SocketCanBus>, std::string> SocketCanBus::open(con
   const can_err_mask_t err_mask = options.error_frames ? kErrorMask : 0;
   if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0)
     return fail(fmt::format("{}: CAN_RAW_ERR_FILTER: {}", interface, std::strerror(errno)));
+  if (options.fd_frames) {
+    const int fd_on = 1;
+    if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &fd_on, sizeof fd_on) < 0)
+      return fail(fmt::format("{}: CAN_RAW_FD_FRAMES: {} (a kernel without CAN FD)", interface, std::strerror(errno)));
+  }
+  if (options.receive_buffer_bytes > 0) {
+    // As candump -r does: past rmem_max when privileged, else as much as the kernel allows.
+    const int want = options.receive_buffer_bytes;
+    if (::setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) < 0 &&
+        ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &want, sizeof want) < 0)
+      return fail(fmt::format("{}: SO_RCVBUF {} bytes: {}", interface, want, std::strerror(errno)));
+  }
   // Kernel receive timestamps; a kernel without them leaves us the time of the read.
   const int on = 1;
   if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) < 0)
@@ -156,6 +168,22 @@ std::optional<TimePoint> SocketCanBus::last_receive_time() const {
 CanBusCounters SocketCanBus::counters() const {
   std::lock_guard lock(mutex_);
   return counters_;
+}
+
+std::optional<std::chrono::nanoseconds> SocketCanBus::last_kernel_time() const {
+  std::lock_guard lock(mutex_);
+  return last_kernel_stamp_;
+}
+
+uint32_t SocketCanBus::kernel_drops() const {
+  std::lock_guard lock(mutex_);
+  return kernel_drops_;
+}
+
+int SocketCanBus::receive_buffer_bytes() const {
+  int bytes = 0;
+  socklen_t len = sizeof bytes;
+  return ::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bytes, &len) == 0 ? bytes : -1;
 }
 
 uint64_t SocketCanBus::refused_frames() const {
@@ -211,47 +239,90 @@ std::string SocketCanBus::socket_error(const char* what, int err) {
   return fmt::format("{}: {}: {}", interface_, what, std::strerror(err));
 }
 
-std::expected<void, std::string> SocketCanBus::send(const fw::CanFrame& f) {
-  auto refuse = [&](std::string why) {
-    std::lock_guard lock(mutex_);
-    ++counters_.tx_failures;
-    return std::unexpected(std::move(why));
-  };
-  if (gone_) return refuse(gone_message());
-  if (f.error)
-    return refuse(fmt::format("{}: frame {} is an error frame; only the controller sends those", interface_,
-                              frame_id(f)));
-  if (f.len > CAN_MAX_DLEN)
-    return refuse(fmt::format("{}: frame {} has {} data bytes, classic CAN carries at most {}", interface_,
-                              frame_id(f), f.len, CAN_MAX_DLEN));
-  if (f.id & ~(f.extended ? CAN_EFF_MASK : CAN_SFF_MASK))
-    return refuse(fmt::format("{}: frame id 0x{:X} does not fit {} bits", interface_, f.id, f.extended ? 29 : 11));
-  can_frame raw{};
-  raw.can_id = f.id | (f.extended ? CAN_EFF_FLAG : 0) | (f.remote ? CAN_RTR_FLAG : 0);
-  raw.len = f.len;
-  if (!f.remote) std::memcpy(raw.data, f.data.data(), f.len);
+std::unexpected<std::string> SocketCanBus::tx_failure(std::string why) {
+  std::lock_guard lock(mutex_);
+  ++counters_.tx_failures;
+  return std::unexpected(std::move(why));
+}
+
+std::expected<void, std::string> SocketCanBus::write_frame(const void* raw, size_t size, const std::string& what) {
   // MSG_DONTWAIT: a full socket send buffer must not stall the control loop; it is the same
   // condition as a full device queue (ENOBUFS) and reported the same way.
   ssize_t n;
-  do n = ::send(fd_, &raw, sizeof raw, MSG_DONTWAIT);
+  do n = ::send(fd_, raw, size, MSG_DONTWAIT);
   while (n < 0 && errno == EINTR);
   const int e = errno;
-  if (n == static_cast<ssize_t>(sizeof raw)) {
+  if (n == static_cast<ssize_t>(size)) {
     recheck_up();
     std::lock_guard lock(mutex_);
     ++counters_.tx_frames;
     return {};
   }
-  if (n >= 0)
-    return refuse(fmt::format("{}: short write of frame {}: {} of {} bytes", interface_, frame_id(f), n, sizeof raw));
+  if (n >= 0) return tx_failure(fmt::format("{}: short write of {}: {} of {} bytes", interface_, what, n, size));
   if (e == ENOBUFS || e == EAGAIN || e == EWOULDBLOCK)
-    return refuse(fmt::format("{}: transmit queue full ({}), frame {} not sent (bus-off, or no other node "
-                              "acknowledging? see ip -details -statistics link show {})",
-                              interface_, e == ENOBUFS ? "ENOBUFS" : "EAGAIN", frame_id(f), interface_));
-  return refuse(socket_error(fmt::format("write frame {}", frame_id(f)).c_str(), e));
+    return tx_failure(fmt::format("{}: transmit queue full ({}), {} not sent (bus-off, or no other node "
+                                  "acknowledging? see ip -details -statistics link show {})",
+                                  interface_, e == ENOBUFS ? "ENOBUFS" : "EAGAIN", what, interface_));
+  return tx_failure(socket_error(fmt::format("write {}", what).c_str(), e));
+}
+
+std::expected<void, std::string> SocketCanBus::send(const fw::CanFrame& f) {
+  if (gone_) return tx_failure(gone_message());
+  if (f.error)
+    return tx_failure(fmt::format("{}: frame {} is an error frame; only the controller sends those", interface_,
+                                  frame_id(f)));
+  if (f.len > CAN_MAX_DLEN)
+    return tx_failure(fmt::format("{}: frame {} has {} data bytes, classic CAN carries at most {}", interface_,
+                                  frame_id(f), f.len, CAN_MAX_DLEN));
+  if (f.id & ~(f.extended ? CAN_EFF_MASK : CAN_SFF_MASK))
+    return tx_failure(fmt::format("{}: frame id 0x{:X} does not fit {} bits", interface_, f.id, f.extended ? 29 : 11));
+  can_frame raw{};
+  raw.can_id = f.id | (f.extended ? CAN_EFF_FLAG : 0) | (f.remote ? CAN_RTR_FLAG : 0);
+  raw.len = f.len;
+  if (!f.remote) std::memcpy(raw.data, f.data.data(), f.len);
+  return write_frame(&raw, sizeof raw, "frame " + frame_id(f));
+}
+
+std::expected<void, std::string> SocketCanBus::send_fd(const fw::CanFdFrame& f) {
+  if (gone_) return tx_failure(gone_message());
+  const std::string id = f.extended ? fmt::format("0x{:08X}", f.id) : fmt::format("0x{:03X}", f.id);
+  if (f.len > CANFD_MAX_DLEN || fw::canfd_length_for(f.len) != f.len)
+    return tx_failure(fmt::format("{}: CAN FD frame {} with {} data bytes: not a length a DLC can say", interface_,
+                                  id, f.len));
+  if (f.id & ~(f.extended ? CAN_EFF_MASK : CAN_SFF_MASK))
+    return tx_failure(fmt::format("{}: frame id 0x{:X} does not fit {} bits", interface_, f.id, f.extended ? 29 : 11));
+  ifreq ifr;
+  copy_name(ifr, interface_);
+  if (::ioctl(fd_, SIOCGIFMTU, &ifr) < 0) return tx_failure(socket_error("SIOCGIFMTU", errno));
+  if (ifr.ifr_mtu != static_cast<int>(CANFD_MTU))
+    return tx_failure(fmt::format("{}: not CAN FD capable (MTU {}, FD needs {}: ip link set {} type can ... fd on)",
+                                  interface_, ifr.ifr_mtu, CANFD_MTU, interface_));
+  const int on = 1;
+  if (::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) < 0)
+    return tx_failure(fmt::format("{}: CAN_RAW_FD_FRAMES: {}", interface_, std::strerror(errno)));
+  canfd_frame raw{};
+  raw.can_id = f.id | (f.extended ? CAN_EFF_FLAG : 0);
+  raw.len = f.len;
+  raw.flags = f.flags;
+  std::memcpy(raw.data, f.data.data(), f.len);
+  return write_frame(&raw, sizeof raw, "CAN FD frame " + id);
 }
 
 std::expected<std::optional<fw::CanFrame>, std::string> SocketCanBus::receive(std::chrono::microseconds timeout) {
+  auto got = receive_any(timeout);
+  if (!got) return std::unexpected(got.error());
+  if (!*got) return std::optional<fw::CanFrame>{};
+  if (const auto* classic = std::get_if<fw::CanFrame>(&**got)) return std::optional<fw::CanFrame>{*classic};
+  const auto& fd = std::get<fw::CanFdFrame>(**got);
+  std::lock_guard lock(mutex_);
+  ++refused_;
+  return std::unexpected(fmt::format("{}: received CAN FD frame {} with {} data bytes where a classic frame was "
+                                     "expected; frame dropped",
+                                     interface_, fd.extended ? fmt::format("0x{:08X}", fd.id) : fmt::format("0x{:03X}", fd.id),
+                                     fd.len));
+}
+
+std::expected<std::optional<AnyCanFrame>, std::string> SocketCanBus::receive_any(std::chrono::microseconds timeout) {
   const auto deadline = Clock_t::now() + std::max(timeout, std::chrono::microseconds::zero());
   for (;;) {
     pollfd p{fd_, POLLIN, 0};
@@ -267,7 +338,7 @@ std::expected<std::optional<fw::CanFrame>, std::string> SocketCanBus::receive(st
       recheck_up();
       if (gone_) return std::unexpected(gone_message());
       if (down_) return std::unexpected(down_message());
-      return std::optional<fw::CanFrame>{};
+      return std::optional<AnyCanFrame>{};
     }
     if (p.revents & POLLNVAL) return std::unexpected(fmt::format("{}: poll: socket is not open", interface_));
     if (p.revents & POLLERR) {
@@ -288,8 +359,10 @@ std::expected<std::optional<fw::CanFrame>, std::string> SocketCanBus::receive(st
   }
 }
 
-std::expected<std::optional<fw::CanFrame>, std::string> SocketCanBus::read_frame() {
-  can_frame raw{};
+std::expected<std::optional<AnyCanFrame>, std::string> SocketCanBus::read_frame() {
+  // Big enough for either: a classic frame is CAN_MTU bytes, an FD one CANFD_MTU (only on a
+  // socket with CAN_RAW_FD_FRAMES). Their id, length and data sit at the same offsets.
+  canfd_frame raw{};
   iovec iov{&raw, sizeof raw};
   // Room for a timestamp (timespec or timeval) and the drop counter.
   alignas(cmsghdr) unsigned char control[CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(uint32_t)) + 64];
@@ -302,14 +375,9 @@ std::expected<std::optional<fw::CanFrame>, std::string> SocketCanBus::read_frame
   do n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
   while (n < 0 && errno == EINTR);
   if (n < 0) {
-    if (errno == EAGAIN || errno == EWOULDBLOCK) return std::optional<fw::CanFrame>{};
+    if (errno == EAGAIN || errno == EWOULDBLOCK) return std::optional<AnyCanFrame>{};
     return std::unexpected(socket_error("read", errno));
   }
-  // Both clocks now, back to back: the kernel stamp is CLOCK_REALTIME, we live on steady.
-  const TimePoint steady_now = Clock_t::now();
-  timespec real_now{};
-  ::clock_gettime(CLOCK_REALTIME, &real_now);
-
   std::optional<std::chrono::nanoseconds> stamp;
   std::optional<uint32_t> drops;
   if (!(msg.msg_flags & MSG_CTRUNC)) {
@@ -330,13 +398,9 @@ std::expected<std::optional<fw::CanFrame>, std::string> SocketCanBus::read_frame
       }
     }
   }
-  TimePoint when = steady_now;
-  if (stamp) {
-    // A realtime step (NTP) between the stamp and now could make the age negative; a frame
-    // cannot come from the future, so take the read time then.
-    const auto age = since_epoch(real_now) - *stamp;
-    if (age > std::chrono::nanoseconds::zero()) when = steady_now - std::chrono::duration_cast<Duration>(age);
-  }
+  // The kernel's stamp on the steady clock (monotonic from frame to frame); without one, the
+  // time of the read.
+  const TimePoint when = stamp ? to_steady_.convert(*stamp) : Clock_t::now();
 
   std::lock_guard lock(mutex_);
   if (drops) {
@@ -344,10 +408,29 @@ std::expected<std::optional<fw::CanFrame>, std::string> SocketCanBus::read_frame
     counters_.rx_overflows += static_cast<uint32_t>(*drops - kernel_drops_);
     kernel_drops_ = *drops;
   }
-  if ((msg.msg_flags & MSG_TRUNC) || n != static_cast<ssize_t>(sizeof raw)) {
+  const bool fd = n == static_cast<ssize_t>(CANFD_MTU);
+  if ((msg.msg_flags & MSG_TRUNC) || (n != static_cast<ssize_t>(CAN_MTU) && !fd)) {
     ++refused_;
-    return std::unexpected(fmt::format("{}: read {} bytes{}, a classic CAN frame is {}; frame dropped", interface_, n,
-                                       (msg.msg_flags & MSG_TRUNC) ? " (truncated)" : "", sizeof raw));
+    return std::unexpected(fmt::format("{}: read {} bytes{}, a CAN frame is {} (classic) or {} (FD); frame dropped",
+                                       interface_, n, (msg.msg_flags & MSG_TRUNC) ? " (truncated)" : "", CAN_MTU,
+                                       CANFD_MTU));
+  }
+  if (fd) {
+    fw::CanFdFrame d;
+    d.extended = raw.can_id & CAN_EFF_FLAG;
+    d.id = raw.can_id & (d.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
+    d.flags = raw.flags;
+    if (raw.len > CANFD_MAX_DLEN) {
+      ++refused_;
+      return std::unexpected(fmt::format("{}: received CAN FD frame with {} data bytes, at most {}; frame dropped",
+                                         interface_, raw.len, CANFD_MAX_DLEN));
+    }
+    d.len = raw.len;
+    std::memcpy(d.data.data(), raw.data, d.len);
+    last_rx_ = when;
+    last_kernel_stamp_ = stamp;
+    ++counters_.rx_frames;
+    return std::optional<AnyCanFrame>{d};
   }
   fw::CanFrame f;
   f.error = raw.can_id & CAN_ERR_FLAG;
@@ -363,6 +446,7 @@ std::expected<std::optional<fw::CanFrame>, std::string> SocketCanBus::read_frame
   f.len = raw.len;
   if (!f.remote) std::memcpy(f.data.data(), raw.data, f.len);
   last_rx_ = when;
+  last_kernel_stamp_ = stamp;
   if (f.error) {
     ++counters_.error_frames;
     // The frame goes to the caller either way; one that does not decode just counts less.
@@ -373,7 +457,7 @@ std::expected<std::optional<fw::CanFrame>, std::string> SocketCanBus::read_frame
   } else {
     ++counters_.rx_frames;  // data and remote frames; error frames are counted apart, as the kernel does
   }
-  return f;
+  return std::optional<AnyCanFrame>{f};
 }
 
 }  // namespace pd::drivers

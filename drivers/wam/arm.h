@@ -40,6 +40,7 @@ struct ArmCounters {
   uint64_t error_frames = 0;      // CAN error frames (controller, protocol, bus-off) seen
   uint64_t limited_setpoints = 0; // cycles where the camera speed limit slowed the set-point
   uint64_t held_off_commands = 0; // cycles holding because the commands were far from the arm
+  uint64_t bus_rx_overflows = 0;  // frames the kernel dropped before the driver read them (SO_RXQ_OVFL)
 };
 
 class Arm {

@@ -62,7 +62,11 @@ class WamDriver final : public Arm {
   std::expected<void, std::string> write(const ArmCommand& command) override;
   std::expected<void, std::string> deactivate() override;
   ArmState state() const override { return state_; }
-  ArmCounters counters() const override { return counters_; }
+  ArmCounters counters() const override {
+    ArmCounters c = counters_;
+    c.bus_rx_overflows = bus_.counters().rx_overflows;
+    return c;
+  }
 
   WamState wam_state() const { return wam_state_; }
   const std::vector<PuckInfo>& pucks() const { return pucks_; }

@@ -4,9 +4,12 @@
 # folder), builds an initramfs (busybox, the CAN, HID and video modules, the binaries and the libraries
 # ldd lists), boots it with TCG, streams the guest's console, and exits with the guests'
 # tests' status. A guest that hangs is killed after a bound; anything missing fails loudly.
-#   tests/kernel/run_vm.sh BUILD_DIR TIMEOUT_S [tool:PROGRAM]... TEST_BINARY...
+#   tests/kernel/run_vm.sh BUILD_DIR TIMEOUT_S [tool:PROGRAM]... [data:DIR]... TEST_BINARY...
 # tool:PROGRAM goes to the guest's /tools (with its libraries) for the tests to run; it is not
-# itself a test. At the end the guests' gtest results are summed up in CTest's words.
+# itself a test. data:DIR is copied to the guest's /data/NAME (NAME: the folder's own name), for
+# the tests to read. The tools no one here wrote, the oracles (can-utils' candump, cansend and cangen;
+# v4l-utils' v4l2-ctl), come from Debian's packages, fetched and unpacked like the kernel and
+# put in /tools too. At the end the guests' gtest results are summed up in CTest's words.
 set -euo pipefail
 build=$(realpath "$1") bound=$2
 shift 2
@@ -54,6 +57,24 @@ if [[ ! -f $base ]]; then
   rm -rf "$root"
 fi
 
+# The oracles' packages, unpacked once (per package version) beside the kernel.
+oracle_pkgs=(can-utils v4l-utils libv4l-0 libv4lconvert0)
+oracle_bins=(usr/bin/candump usr/bin/cansend usr/bin/cangen usr/bin/v4l2-ctl)
+versions=$(for p in "${oracle_pkgs[@]}"; do apt-cache policy "$p" | awk '/Candidate:/ {print $2}'; done | tr '\n' ' ')
+oracles="$work/oracles-$(echo "${oracle_pkgs[*]} $versions" | md5sum | cut -c1-8)"
+if [[ ! -x $oracles/usr/bin/v4l2-ctl ]]; then
+  echo "run_vm: fetching ${oracle_pkgs[*]} for the guest"
+  rm -rf "$oracles" && mkdir -p "$oracles/debs"
+  (cd "$oracles/debs" && apt-get download "${oracle_pkgs[@]}" 2>&1 | grep -v "^W: Download is performed unsandboxed" || true)
+  for p in "${oracle_pkgs[@]}"; do
+    deb=$(ls "$oracles/debs/${p}"_*.deb 2>/dev/null | head -1)
+    [[ -n $deb ]] || { echo "run_vm: could not download $p"; exit 1; }
+    dpkg -x "$deb" "$oracles"
+  done
+  rm -rf "$oracles/debs"
+fi
+for b in "${oracle_bins[@]}"; do [[ -x $oracles/$b ]] || { echo "run_vm: $b missing from ${oracle_pkgs[*]}"; exit 1; }; done
+
 flock -u 9
 
 # This run's files: its own folder, so that runs can go side by side.
@@ -62,7 +83,17 @@ run=$(mktemp -d "$work/run.XXXXXX")
 root=$(mktemp -d)
 trap 'rm -rf "$root" "$run"' EXIT
 mkdir -p "$root/tests" "$root/tools"
-for arg in "$@"; do
+# The unpacked libraries first, for ldd to find what the oracles link (libv4l2, libv4lconvert).
+oracle_libs="$oracles/usr/lib/x86_64-linux-gnu"
+oracle_args=()
+for b in "${oracle_bins[@]}"; do oracle_args+=("tool:$oracles/$b"); done
+for arg in "${oracle_args[@]}" "$@"; do
+  if [[ $arg == data:* ]]; then
+    dir=${arg#data:}
+    [[ -d $dir ]] || { echo "run_vm: $dir: not a folder"; exit 1; }
+    mkdir -p "$root/data" && cp -r "$dir" "$root/data/$(basename "$dir")"
+    continue
+  fi
   bin=${arg#tool:}
   [[ -x $bin ]] || { echo "run_vm: $bin: not an executable"; exit 1; }
   if [[ $arg == tool:* ]]; then dest=$root/tools; else dest=$root/tests; fi
@@ -70,18 +101,23 @@ for arg in "$@"; do
   # The initramfs unpacks into the guest's memory: debug information (most of a binary
   # here) stays outside.
   strip --strip-debug "$dest/$(basename "$bin")"
-  for lib in $(ldd "$bin" | awk '/=>/ {print $3} /^\t\// {print $1}'); do
-    mkdir -p "$root$(dirname "$lib")"
-    cp -L "$lib" "$root$lib"
+  for lib in $(LD_LIBRARY_PATH="$oracle_libs" ldd "$bin" | awk '/=>/ {print $3} /^\t\// {print $1}'); do
+    # An unpacked library goes where the guest's loader looks for it: under /usr/lib.
+    dest_lib=${lib#"$oracles"}
+    mkdir -p "$root$(dirname "$dest_lib")"
+    cp -L "$lib" "$root$dest_lib"
   done
 done
 cat > "$root/init" <<'INIT'
 #!/bin/busybox sh
 /bin/busybox --install -s /bin
 export PATH=/bin
+# The oracles' unpacked libraries sit under /usr/lib; no ld.so.cache says so.
+export LD_LIBRARY_PATH=/lib/x86_64-linux-gnu:/usr/lib/x86_64-linux-gnu
 mount -t proc proc /proc
 mount -t sysfs sys /sys
 mount -t devtmpfs dev /dev
+mount -t debugfs debugfs /sys/kernel/debug || echo "PD-VM: no debugfs"
 for m in $(cat /modules.order); do insmod "/$m" || echo "PD-VM: insmod $m failed"; done
 ip link add dev vcan0 type vcan && ip link set vcan0 up || echo "PD-VM: no vcan0"
 rc=0

@@ -138,11 +138,14 @@ target_link_libraries(kernel_pd_remote_test PRIVATE GTest::gtest_main pd_wam_rig
 # The kernel's own tools as oracles: can-utils against pd-diag's CAN tools.
 add_executable(kernel_can_oracle_test kernel/can_oracle_test.cpp)
 target_link_libraries(kernel_can_oracle_test PRIVATE GTest::gtest_main pd_firmware_iface)
+# v4l2-ctl against pd-diag camera info, and vivid's colour bars through our YUYV decode.
+add_executable(kernel_v4l2_oracle_test kernel/v4l2_oracle_test.cpp)
+target_link_libraries(kernel_v4l2_oracle_test PRIVATE GTest::gtest_main pd_linux_backends)
 add_test(NAME kernel_vm_socketcan_hidapi_and_v4l2
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 420 tool:$<TARGET_FILE:pd-mockd> tool:$<TARGET_FILE:pd-diag>
     tool:$<TARGET_FILE:pd-remote>
     $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test> $<TARGET_FILE:kernel_v4l2_test>
-    $<TARGET_FILE:kernel_pd_remote_test> $<TARGET_FILE:kernel_can_oracle_test>)
+    $<TARGET_FILE:kernel_pd_remote_test> $<TARGET_FILE:kernel_can_oracle_test> $<TARGET_FILE:kernel_v4l2_oracle_test>)
 # Alone: the guest's emulated CPU keeps the WAM's real-time cycle only when nothing else
 # competes for the host's cores.
 set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 600 COST 5000 RUN_SERIAL TRUE)

@@ -95,12 +95,25 @@ int info(const std::string& device) {
   fmt::print("{}: driver {}, card \"{}\", bus {}\n", device, i->driver, i->card, i->bus);
   fmt::print("  capabilities 0x{:08x}: capture {}, streaming {}\n", i->capabilities, i->capture ? "yes" : "no",
              i->streaming ? "yes" : "no");
+  // The formats, sizes and frame intervals exactly as v4l2-ctl --list-formats-ext writes them
+  // (after its header), so that the two read alike and a test compares them line for line.
+  int index = 0;
   for (const auto& f : i->formats) {
-    std::string sizes;
-    for (const auto& [w, h] : f.sizes) sizes += fmt::format(" {}x{}", w, h);
-    fmt::print("  {} ({}){}{}\n", drivers::fourcc_text(f.fourcc), f.description,
-               drivers::pixel_format_of(f.fourcc) ? "" : " [not decoded by this build]",
-               sizes.empty() ? " sizes: stepwise or continuous" : " sizes:" + sizes);
+    const std::string flags = drivers::format_flags_text(f.fourcc, f.flags);
+    fmt::print("\t[{}]: '{}' ({}{}){}\n", index++, drivers::fourcc_text(f.fourcc), f.description,
+               flags.empty() ? "" : ", " + flags, drivers::pixel_format_of(f.fourcc) ? "" : " [not decoded by this build]");
+    for (const auto& s : f.frame_sizes) {
+      using K = drivers::V4l2FrameSize::Kind;
+      if (s.kind == K::discrete) {
+        fmt::print("\t\tSize: Discrete {}x{}\n", s.width, s.height);
+      } else {
+        fmt::print("\t\tSize: {} {}x{} - {}x{}{}\n", s.kind == K::stepwise ? "Stepwise" : "Continuous", s.width,
+                   s.height, s.max_width, s.max_height,
+                   s.kind == K::stepwise ? fmt::format(" with step {}/{}", s.step_width, s.step_height) : "");
+        continue;   // v4l2-ctl lists intervals for discrete sizes only
+      }
+      for (const auto& iv : s.intervals) fmt::print("\t\t\tInterval: {}\n", drivers::interval_range_text(iv));
+    }
   }
   return 0;
 }
@@ -133,8 +146,12 @@ int grab(const std::string& device, int64_t n, const std::string& out_dir, int w
     req.height = height;
     auto s = drivers::V4l2Source::open(device, req);
     if (!s) return failure("grab: " + s.error());
-    fmt::print(stderr, "pd-diag: camera grab: {} {}x{} {}\n", device, (*s)->width(), (*s)->height(),
-               drivers::fourcc_text((*s)->fourcc()));
+    fmt::print(stderr, "pd-diag: camera grab: {} {}x{} {}{}\n", device, (*s)->width(), (*s)->height(),
+               drivers::fourcc_text((*s)->fourcc()),
+               (*s)->format() == drivers::PixelFormat::Yuyv
+                   ? fmt::format(", Y'CbCr {} {} range", drivers::ycbcr_encoding_name((*s)->ycbcr().encoding),
+                                 (*s)->ycbcr().full_range ? "full" : "limited")
+                   : std::string());
     source = std::move(*s);
   }
   drivers::CameraDriver cam(*source, 0);
@@ -232,7 +249,7 @@ int handeye(const std::string& path) {
 }  // namespace
 
 int camera_tool(const std::vector<std::string>& args) {
-  if (args.empty()) return usage_error("needs a command: list, info or grab");
+  if (args.empty()) return usage_error("needs a command: list, info, grab, calibrate, handeye or udev-rule");
   const std::string cmd = args[0];
   if (cmd != "list" && cmd != "info" && cmd != "grab" && cmd != "calibrate" && cmd != "handeye" && cmd != "udev-rule")
     return usage_error(fmt::format("'{}': unknown command (list, info, grab, calibrate, handeye or udev-rule)", cmd));

@@ -30,6 +30,33 @@ std::string ioctl_error(const std::string& path, const char* name) {
 
 std::string text(const uint8_t* s, size_t n) { return std::string(reinterpret_cast<const char*>(s), strnlen(reinterpret_cast<const char*>(s), n)); }
 
+std::vector<V4l2Interval> enum_intervals(int fd, uint32_t fourcc, int width, int height) {
+  std::vector<V4l2Interval> out;
+  for (uint32_t k = 0;; ++k) {
+    v4l2_frmivalenum e{};
+    e.index = k;
+    e.pixel_format = fourcc;
+    e.width = static_cast<uint32_t>(width);
+    e.height = static_cast<uint32_t>(height);
+    if (xioctl(fd, VIDIOC_ENUM_FRAMEINTERVALS, &e) < 0) break;
+    V4l2Interval i;
+    if (e.type == V4L2_FRMIVAL_TYPE_DISCRETE) {
+      i.numerator = e.discrete.numerator;
+      i.denominator = e.discrete.denominator;
+      out.push_back(i);
+      continue;
+    }
+    // A range is the only entry (index 0).
+    i.kind = e.type == V4L2_FRMIVAL_TYPE_STEPWISE ? V4l2Interval::Kind::stepwise : V4l2Interval::Kind::continuous;
+    i.numerator = e.stepwise.min.numerator, i.denominator = e.stepwise.min.denominator;
+    i.max_numerator = e.stepwise.max.numerator, i.max_denominator = e.stepwise.max.denominator;
+    i.step_numerator = e.stepwise.step.numerator, i.step_denominator = e.stepwise.step.denominator;
+    out.push_back(i);
+    break;
+  }
+  return out;
+}
+
 std::vector<V4l2Format> enum_formats(int fd) {
   std::vector<V4l2Format> out;
   for (uint32_t i = 0;; ++i) {
@@ -40,12 +67,26 @@ std::vector<V4l2Format> enum_formats(int fd) {
     V4l2Format f;
     f.fourcc = d.pixelformat;
     f.description = text(d.description, sizeof(d.description));
+    f.flags = d.flags;
     for (uint32_t k = 0;; ++k) {
       v4l2_frmsizeenum s{};
       s.index = k;
       s.pixel_format = d.pixelformat;
-      if (xioctl(fd, VIDIOC_ENUM_FRAMESIZES, &s) < 0 || s.type != V4L2_FRMSIZE_TYPE_DISCRETE) break;
-      f.sizes.emplace_back(static_cast<int>(s.discrete.width), static_cast<int>(s.discrete.height));
+      if (xioctl(fd, VIDIOC_ENUM_FRAMESIZES, &s) < 0) break;
+      V4l2FrameSize size;
+      if (s.type == V4L2_FRMSIZE_TYPE_DISCRETE) {
+        size.width = static_cast<int>(s.discrete.width);
+        size.height = static_cast<int>(s.discrete.height);
+        f.sizes.emplace_back(size.width, size.height);
+      } else {
+        size.kind = s.type == V4L2_FRMSIZE_TYPE_STEPWISE ? V4l2FrameSize::Kind::stepwise : V4l2FrameSize::Kind::continuous;
+        size.width = static_cast<int>(s.stepwise.min_width), size.height = static_cast<int>(s.stepwise.min_height);
+        size.max_width = static_cast<int>(s.stepwise.max_width), size.max_height = static_cast<int>(s.stepwise.max_height);
+        size.step_width = static_cast<int>(s.stepwise.step_width), size.step_height = static_cast<int>(s.stepwise.step_height);
+      }
+      size.intervals = enum_intervals(fd, d.pixelformat, size.width, size.height);
+      f.frame_sizes.push_back(std::move(size));
+      if (s.type != V4L2_FRMSIZE_TYPE_DISCRETE) break;   // a range is the only entry
     }
     out.push_back(std::move(f));
   }
@@ -55,12 +96,86 @@ std::vector<V4l2Format> enum_formats(int fd) {
 }  // namespace
 
 std::string fourcc_text(uint32_t f) {
+  // v4l2-ctl's fcc2s: each byte's low 7 bits, then -BE for V4L2_PIX_FMT_FLAG_BE... (bit 31).
+  // A 0 byte ends the text there, as printf's %s ends v4l2-ctl's.
   std::string s;
-  for (int i = 0; i < 4; ++i) {
-    const char c = static_cast<char>((f >> (8 * i)) & 0xFF);
-    s += (c >= 0x20 && c < 0x7F) ? c : '.';
+  for (int i = 0; i < 4; ++i) s += static_cast<char>((f >> (8 * i)) & 0x7F);
+  if (f & (1u << 31)) s += "-BE";
+  return s.substr(0, s.find('\0'));
+}
+
+std::string interval_text(uint32_t numerator, uint32_t denominator) {
+  if (denominator == 0) return fmt::format("{}/0 (not an interval)", numerator);
+  const double s = static_cast<double>(numerator) / denominator;
+  return numerator ? fmt::format("{:.3f}s ({:.3f} fps)", s, 1.0 / s) : fmt::format("{:.3f}s", s);
+}
+
+std::string interval_range_text(const V4l2Interval& i) {
+  auto secs = [](uint32_t n, uint32_t d) { return d ? fmt::format("{:.3f}s", static_cast<double>(n) / d) : std::string("?s"); };
+  auto fps = [](uint32_t n, uint32_t d) { return n ? fmt::format("{:.3f}", static_cast<double>(d) / n) : std::string("?"); };
+  switch (i.kind) {
+    case V4l2Interval::Kind::discrete: return "Discrete " + interval_text(i.numerator, i.denominator);
+    case V4l2Interval::Kind::stepwise:
+      return fmt::format("Stepwise {} - {} with step {} ({}-{} fps)", secs(i.numerator, i.denominator),
+                         secs(i.max_numerator, i.max_denominator), secs(i.step_numerator, i.step_denominator),
+                         fps(i.max_numerator, i.max_denominator), fps(i.numerator, i.denominator));
+    case V4l2Interval::Kind::continuous:
+      return fmt::format("Continuous {} - {} ({}-{} fps)", secs(i.numerator, i.denominator),
+                         secs(i.max_numerator, i.max_denominator), fps(i.max_numerator, i.max_denominator),
+                         fps(i.numerator, i.denominator));
   }
-  return s;
+  return "?";
+}
+
+std::string format_flags_text(uint32_t fourcc, uint32_t flags) {
+  const bool hsv = fourcc == V4L2_PIX_FMT_HSV24 || fourcc == V4L2_PIX_FMT_HSV32;
+  // v4l2-ctl's order (v4l2-info.cpp's table), which is not the bits' order.
+  const std::pair<uint32_t, const char*> names[] = {
+      {V4L2_FMT_FLAG_COMPRESSED, "compressed"},
+      {V4L2_FMT_FLAG_EMULATED, "emulated"},
+      {V4L2_FMT_FLAG_CONTINUOUS_BYTESTREAM, "continuous-bytestream"},
+      {V4L2_FMT_FLAG_DYN_RESOLUTION, "dyn-resolution"},
+      {V4L2_FMT_FLAG_ENC_CAP_FRAME_INTERVAL, "enc-cap-frame-interval"},
+      {V4L2_FMT_FLAG_CSC_COLORSPACE, "csc-colorspace"},
+      {V4L2_FMT_FLAG_CSC_YCBCR_ENC, hsv ? "csc-hsv" : "csc-ycbcr"},
+      {V4L2_FMT_FLAG_CSC_QUANTIZATION, "csc-quantization"},
+      {V4L2_FMT_FLAG_CSC_XFER_FUNC, "csc-xfer-func"},
+  };
+  std::string out;
+  for (const auto& [bit, name] : names)
+    if (flags & bit) {
+      out += (out.empty() ? "" : ", ") + std::string(name);
+      flags &= ~bit;
+    }
+  if (flags) out += (out.empty() ? "" : ", ") + fmt::format("0x{:08x}", flags);
+  return out;
+}
+
+YcbcrFormat ycbcr_format_of(uint32_t colorspace, uint32_t ycbcr_enc, uint32_t quantization) {
+  // V4L2_MAP_YCBCR_ENC_DEFAULT (videodev2.h): Rec. 709 and DCI-P3 sources use the 709 matrix,
+  // BT.2020 its own, SMPTE 240M its own, everything else (JPEG, sRGB, 170M, ...) 601.
+  if (ycbcr_enc == V4L2_YCBCR_ENC_DEFAULT)
+    ycbcr_enc = (colorspace == V4L2_COLORSPACE_REC709 || colorspace == V4L2_COLORSPACE_DCI_P3) ? V4L2_YCBCR_ENC_709
+                : colorspace == V4L2_COLORSPACE_BT2020                                        ? V4L2_YCBCR_ENC_BT2020
+                : colorspace == V4L2_COLORSPACE_SMPTE240M                                     ? V4L2_YCBCR_ENC_SMPTE240M
+                                                                                              : V4L2_YCBCR_ENC_601;
+  YcbcrFormat out;
+  switch (ycbcr_enc) {
+    case V4L2_YCBCR_ENC_709:
+    case V4L2_YCBCR_ENC_XV709: out.encoding = YcbcrEncoding::Bt709; break;
+    case V4L2_YCBCR_ENC_BT2020:
+    case V4L2_YCBCR_ENC_BT2020_CONST_LUM: out.encoding = YcbcrEncoding::Bt2020; break;
+    case V4L2_YCBCR_ENC_SMPTE240M: out.encoding = YcbcrEncoding::Smpte240m; break;
+    default: out.encoding = YcbcrEncoding::Bt601; break;
+  }
+  // V4L2_MAP_QUANTIZATION_DEFAULT for Y'CbCr: full range for the JPEG colorspace, else limited.
+  if (quantization == V4L2_QUANTIZATION_DEFAULT)
+    quantization = colorspace == V4L2_COLORSPACE_JPEG ? V4L2_QUANTIZATION_FULL_RANGE : V4L2_QUANTIZATION_LIM_RANGE;
+  // xvYCC is limited range by definition (its extended gamut lives in the codes outside
+  // 16-235), whatever the quantization field says; vivid encodes it so.
+  out.full_range = quantization == V4L2_QUANTIZATION_FULL_RANGE && ycbcr_enc != V4L2_YCBCR_ENC_XV601 &&
+                   ycbcr_enc != V4L2_YCBCR_ENC_XV709;
+  return out;
 }
 
 std::optional<PixelFormat> pixel_format_of(uint32_t fourcc) {
@@ -185,6 +300,10 @@ std::expected<std::unique_ptr<V4l2Source>, std::string> V4l2Source::open(const s
   s->stride_ = static_cast<int>(fmt.fmt.pix.bytesperline);
   s->fourcc_ = fmt.fmt.pix.pixelformat;
   s->format_ = *format;
+  // Which matrix and range the Y'CbCr values are in: the driver says (a Rec. 709 HDMI source is
+  // not a UVC webcam); ycbcr_enc and quantization are in the single-planar format since 3.19.
+  s->colorspace_ = fmt.fmt.pix.colorspace;
+  s->ycbcr_ = ycbcr_format_of(fmt.fmt.pix.colorspace, fmt.fmt.pix.ycbcr_enc, fmt.fmt.pix.quantization);
 
   v4l2_requestbuffers req{};
   req.count = static_cast<uint32_t>(request.buffers);
@@ -257,6 +376,7 @@ std::expected<std::optional<FrameBuffer>, std::string> V4l2Source::dequeue(std::
   // CLOCK_MONOTONIC is steady_clock's clock on Linux.
   f.capture_time = TimePoint(std::chrono::seconds(b.timestamp.tv_sec) + std::chrono::microseconds(b.timestamp.tv_usec));
   f.timestamp_at_end_of_frame = (b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) == V4L2_BUF_FLAG_TSTAMP_SRC_EOF;
+  f.ycbcr = ycbcr_;
   const size_t used = std::min<size_t>(b.bytesused, buffers_[b.index].length);
   const auto* data = static_cast<const uint8_t*>(buffers_[b.index].start);
   f.bytes.assign(data, data + used);

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cstdlib>
+
 #include "drivers/camera/camera_driver.h"
 #include "tests/support/queue_source.h"
 
@@ -60,6 +63,47 @@ TEST(CameraDriver, ARestartedSequenceIsAResetNotFourBillionDrops) {
   ASSERT_TRUE(cam.next(std::chrono::milliseconds(0)));
   EXPECT_EQ(cam.counters().dropped, 0u);
   EXPECT_EQ(cam.counters().sequence_resets, 1u);
+}
+
+
+// One Y'CbCr triple through each matrix and range: the colours a Rec. 709 or full-range source
+// sends decode to the colours it meant, not to the 601-limited reading (up to 22 levels off).
+TEST(CameraDriver, ConvertsYuyvByTheMatrixAndRangeTheDriverReports) {
+  struct Case {
+    YcbcrFormat f;
+    uint8_t y, u, v;
+    std::array<int, 3> rgb;
+  };
+  const Case cases[] = {
+      {{YcbcrEncoding::Bt601, false}, 81, 90, 240, {255, 0, 0}},
+      {{YcbcrEncoding::Bt709, false}, 63, 102, 240, {255, 0, 0}},     // BT.709 red, limited
+      {{YcbcrEncoding::Bt709, false}, 173, 42, 26, {0, 255, 0}},      // BT.709 green, limited
+      {{YcbcrEncoding::Bt709, false}, 32, 240, 118, {0, 0, 255}},     // BT.709 blue, limited
+      {{YcbcrEncoding::Bt601, true}, 76, 85, 255, {255, 0, 0}},       // BT.601 red, full range
+      {{YcbcrEncoding::Bt601, true}, 255, 128, 128, {255, 255, 255}},
+      {{YcbcrEncoding::Bt601, true}, 0, 128, 128, {0, 0, 0}},
+      {{YcbcrEncoding::Bt709, true}, 54, 99, 255, {255, 0, 0}},       // BT.709 red, full range
+      {{YcbcrEncoding::Bt2020, false}, 74, 97, 240, {255, 0, 0}},     // BT.2020 red, limited
+  };
+  for (const auto& c : cases) {
+    QueueSource src;
+    FrameBuffer b = yuyv(0, c.y, c.u, c.v);
+    b.ycbcr = c.f;
+    src.buffers.push_back(b);
+    CameraDriver cam(src, 0);
+    auto f = cam.next(std::chrono::milliseconds(0));
+    ASSERT_TRUE(f && *f);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR((*f)->image.pixels[k], c.rgb[k], 3)
+          << ycbcr_encoding_name(c.f.encoding) << (c.f.full_range ? " full" : " limited") << " channel " << k;
+  }
+  // The same bytes read as 601 limited are far off: the reason this matters.
+  QueueSource src;
+  src.buffers.push_back(yuyv(0, 173, 42, 26));
+  CameraDriver cam(src, 0);
+  auto f = cam.next(std::chrono::milliseconds(0));
+  ASSERT_TRUE(f && *f);
+  EXPECT_GT(std::abs((*f)->image.pixels[0] - 0) + std::abs((*f)->image.pixels[2] - 0), 20);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // guest tests in tests/kernel/ have those): clear errors for missing and wrong devices.
 #include <gtest/gtest.h>
 
+#include <linux/videodev2.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -109,6 +110,58 @@ TEST(CameraUdevRule, NamesAUsbCameraByItsIdsAndSerial) {
   ASSERT_FALSE(no);
   EXPECT_NE(no.error().find("not a USB camera"), std::string::npos) << no.error();
   EXPECT_NE(camera_udev_rule("/dev/null", root.string()).error().find("not a /dev/videoN node"), std::string::npos);
+}
+
+
+// v4l2-ctl's fcc2s is the oracle: 7 bits a character, and -BE for the big-endian variants.
+TEST(V4l2Text, FourccsAndIntervalsReadAsV4l2CtlPrintsThem) {
+  EXPECT_EQ(fourcc_text(V4L2_PIX_FMT_YUYV), "YUYV");
+  EXPECT_EQ(fourcc_text(V4L2_PIX_FMT_Y16_BE), "Y16 -BE");
+  EXPECT_EQ(fourcc_text(V4L2_PIX_FMT_ARGB555X), "AR15-BE");
+  EXPECT_EQ(fourcc_text(V4L2_PIX_FMT_GREY), "GREY");
+  EXPECT_EQ(fourcc_text(V4L2_PIX_FMT_Y10), "Y10 ");
+  EXPECT_EQ(fourcc_text(0x00434241), "ABC");   // a 0 byte ends it, as printf's %s ends v4l2-ctl's
+  EXPECT_EQ(format_flags_text(V4L2_PIX_FMT_YUYV, 0x1e0), "csc-colorspace, csc-ycbcr, csc-quantization, csc-xfer-func");
+  EXPECT_EQ(format_flags_text(V4L2_PIX_FMT_HSV24, 0xe0), "csc-colorspace, csc-hsv, csc-xfer-func");
+  EXPECT_EQ(format_flags_text(V4L2_PIX_FMT_MJPEG, 0x1 | 0x10000), "compressed, 0x00010000");
+  V4l2Interval step{V4l2Interval::Kind::stepwise, 1, 60, 1, 1, 1, 100};
+  EXPECT_EQ(interval_range_text(step), "Stepwise 0.017s - 1.000s with step 0.010s (1.000-60.000 fps)");
+  V4l2Interval cont{V4l2Interval::Kind::continuous, 1, 60, 1, 1, 1, 1};
+  EXPECT_EQ(interval_range_text(cont), "Continuous 0.017s - 1.000s (1.000-60.000 fps)");
+  EXPECT_EQ(interval_range_text({V4l2Interval::Kind::discrete, 2, 25}), "Discrete 0.080s (12.500 fps)");
+  EXPECT_EQ(interval_text(1, 30), "0.033s (30.000 fps)");
+  EXPECT_EQ(interval_text(1001, 30000), "0.033s (29.970 fps)");
+  EXPECT_EQ(interval_text(1, 0), "1/0 (not an interval)");
+}
+
+// The matrix and range a YUYV frame is decoded with follow what the driver reports, with the
+// defaults resolved as videodev2.h's V4L2_MAP_YCBCR_ENC_DEFAULT / V4L2_MAP_QUANTIZATION_DEFAULT.
+TEST(V4l2Text, TheYcbcrMatrixAndRangeFollowTheReportedColorspace) {
+  using E = YcbcrEncoding;
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_SRGB, V4L2_YCBCR_ENC_DEFAULT, V4L2_QUANTIZATION_DEFAULT),
+            (YcbcrFormat{E::Bt601, false}));
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_SMPTE170M, V4L2_YCBCR_ENC_DEFAULT, V4L2_QUANTIZATION_DEFAULT),
+            (YcbcrFormat{E::Bt601, false}));
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_REC709, V4L2_YCBCR_ENC_DEFAULT, V4L2_QUANTIZATION_DEFAULT),
+            (YcbcrFormat{E::Bt709, false}));
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_DCI_P3, V4L2_YCBCR_ENC_DEFAULT, V4L2_QUANTIZATION_DEFAULT),
+            (YcbcrFormat{E::Bt709, false}));
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_BT2020, V4L2_YCBCR_ENC_DEFAULT, V4L2_QUANTIZATION_DEFAULT),
+            (YcbcrFormat{E::Bt2020, false}));
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_SMPTE240M, V4L2_YCBCR_ENC_DEFAULT, V4L2_QUANTIZATION_DEFAULT),
+            (YcbcrFormat{E::Smpte240m, false}));
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_JPEG, V4L2_YCBCR_ENC_DEFAULT, V4L2_QUANTIZATION_DEFAULT),
+            (YcbcrFormat{E::Bt601, true}));
+  // What the driver says overrides the defaults.
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_SRGB, V4L2_YCBCR_ENC_709, V4L2_QUANTIZATION_FULL_RANGE),
+            (YcbcrFormat{E::Bt709, true}));
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_REC709, V4L2_YCBCR_ENC_601, V4L2_QUANTIZATION_LIM_RANGE),
+            (YcbcrFormat{E::Bt601, false}));
+  // xvYCC is limited range whatever the field says (vivid, told full range, still encodes it so).
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_SRGB, V4L2_YCBCR_ENC_XV709, V4L2_QUANTIZATION_FULL_RANGE),
+            (YcbcrFormat{E::Bt709, false}));
+  EXPECT_EQ(ycbcr_format_of(V4L2_COLORSPACE_SRGB, V4L2_YCBCR_ENC_XV601, V4L2_QUANTIZATION_FULL_RANGE),
+            (YcbcrFormat{E::Bt601, false}));
 }
 
 }  // namespace

@@ -10,12 +10,13 @@
 namespace pd::fw::hid {
 namespace {
 
-// Limits as the Linux HID core applies them (HID_MAX_USAGES, HID_MAX_BUFFER_SIZE, report size).
+// Linux 6.1's limits (include/linux/hid.h), which decide what it accepts.
 constexpr uint32_t kMaxReportSizeBits = 256;
-constexpr uint32_t kMaxReportCount = 12288;
-constexpr uint32_t kMaxReportBytes = 16384;
-constexpr size_t kMaxPushDepth = 16;
-constexpr size_t kMaxCollectionDepth = 64;
+constexpr uint32_t kMaxUsages = 12288;          // HID_MAX_USAGES: per main item, and Report Count
+constexpr size_t kMaxPushDepth = 4;             // HID_GLOBAL_STACK_SIZE
+constexpr size_t kMaxFieldsPerReport = 256;     // HID_MAX_FIELDS: more with usages are dropped
+// Linux nests collections without limit; past this depth no real device goes, so say so.
+constexpr size_t kDeepCollections = 64;
 
 namespace main_tag {
 constexpr uint8_t kInput = 0x8, kOutput = 0x9, kCollection = 0xA, kFeature = 0xB, kEndCollection = 0xC;
@@ -29,26 +30,35 @@ namespace local_tag {
 constexpr uint8_t kUsage = 0x0, kUsageMin = 0x1, kUsageMax = 0x2, kDesignatorIndex = 0x3, kDesignatorMin = 0x4,
                   kDesignatorMax = 0x5, kStringIndex = 0x7, kStringMin = 0x8, kStringMax = 0x9, kDelimiter = 0xA;
 }
+constexpr uint8_t kLongItemTag = 0xF;   // any prefix 0xF0-0xFF, whatever its type and size bits
 
+// The global state as Linux keeps it: values already read as they will be used (a maximum's
+// sign decided by the minimum in force when it is read), so that later items and Push/Pop
+// give the same numbers they give there.
 struct Globals {
-  uint16_t usage_page = 0;
-  uint32_t logical_min_raw = 0, logical_max_raw = 0, physical_min_raw = 0, physical_max_raw = 0;
-  uint8_t logical_min_size = 0, logical_max_size = 0, physical_min_size = 0, physical_max_size = 0;
-  int8_t unit_exponent = 0;
+  uint32_t usage_page = 0;       // as written; usages take its low 16 bits
+  int32_t logical_min = 0, logical_max = 0, physical_min = 0, physical_max = 0;
+  int32_t unit_exponent = 0;
   uint32_t unit = 0;
   uint32_t report_size = 0;
   uint32_t report_count = 0;
   uint8_t report_id = 0;
 };
 
+struct LocalUsage {
+  Usage usage;
+  bool extended;   // 4-byte item: carries its own page, the usage page does not apply
+};
+
 struct Locals {
-  std::vector<UsageRange> usages;
-  std::vector<bool> short_usage;   // declared in 1-2 bytes: its page is the usage page's
-  std::optional<Usage> usage_min;
+  std::vector<LocalUsage> usages;
+  uint32_t usage_min = 0;          // as written: the page is applied per usage of the range
+  bool usage_min_seen = false;
+  bool usage_min_pending = false;  // a Usage Minimum no Usage Maximum has used yet
   size_t usage_min_offset = 0;
-  bool usage_min_short = false;
   int delimiter_depth = 0;
-  bool delimited_taken = false;   // inside a delimiter set only the first usage counts
+  int delimiter_sets = 0;          // sets opened so far; usages in the second and later are dropped
+  size_t delimiter_offset = 0;
 };
 
 int32_t sign_extend(uint32_t raw, uint8_t size) {
@@ -60,18 +70,20 @@ int32_t sign_extend(uint32_t raw, uint8_t size) {
   }
 }
 
-// The spec makes logical and physical extents signed; descriptors commonly write an unsigned
-// maximum in a short item (0..255 as 15 00 25 FF). As Linux does: a minimum that is not
-// negative makes the maximum unsigned.
-std::pair<int64_t, int64_t> extent(uint32_t min_raw, uint8_t min_size, uint32_t max_raw, uint8_t max_size) {
-  const int64_t lo = sign_extend(min_raw, min_size);
-  int64_t hi = sign_extend(max_raw, max_size);
-  if (lo >= 0 && hi < 0) hi = max_raw;
-  return {lo, hi};
+// A maximum as the field gives it: read unsigned (the minimum is not negative) it may pass
+// INT32_MAX, which saturates rather than turning negative as Linux's s32 does.
+int32_t field_maximum(int32_t min, int32_t max) {
+  if (min >= 0 && static_cast<uint32_t>(max) > static_cast<uint32_t>(INT32_MAX)) return INT32_MAX;
+  return max;
 }
 
-Usage local_usage(uint32_t data, uint8_t size, uint16_t page) {
-  return size == 4 ? data : usage(page, static_cast<uint16_t>(data));
+std::vector<UsageRange> as_ranges(const std::vector<LocalUsage>& usages) {
+  std::vector<UsageRange> out;
+  for (const LocalUsage& u : usages) {
+    if (!out.empty() && out.back().max != UINT32_MAX && u.usage == out.back().max + 1) out.back().max = u.usage;
+    else out.push_back({u.usage, u.usage});
+  }
+  return out;
 }
 
 }  // namespace
@@ -128,6 +140,10 @@ std::string item_name(const Item& item) {
   return "Reserved";
 }
 
+bool ReportDescriptor::numbered(ReportKind kind) const {
+  return std::any_of(reports.begin(), reports.end(), [&](const Report& r) { return r.kind == kind && r.id != 0; });
+}
+
 std::vector<uint8_t> ReportDescriptor::report_ids(ReportKind kind) const {
   std::vector<uint8_t> ids;
   for (const Field& f : fields)
@@ -137,251 +153,359 @@ std::vector<uint8_t> ReportDescriptor::report_ids(ReportKind kind) const {
 }
 
 size_t ReportDescriptor::report_size(ReportKind kind, uint8_t report_id) const {
-  uint64_t bits = 0;
-  bool any = false;
-  for (const Field& f : fields)
-    if (f.kind == kind && f.report_id == report_id) {
-      any = true;
-      bits = std::max<uint64_t>(bits, uint64_t{f.bit_offset} + uint64_t{f.bit_size} * f.count);
-    }
-  if (!any) return 0;
-  return static_cast<size_t>((bits + 7) / 8) + (uses_report_ids ? 1 : 0);
+  for (const Report& r : reports)
+    if (r.kind == kind && r.id == report_id)
+      return r.bits == 0 ? 0 : static_cast<size_t>((r.bits + 7) / 8) + (numbered(kind) ? 1 : 0);
+  return 0;
 }
 
-std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uint8_t> bytes) {
-  auto fail = [](size_t at, std::string m) { return std::unexpected(ParseError{at, std::move(m)}); };
-  ReportDescriptor d;
-  Globals g;
-  std::vector<Globals> stack;
-  Locals l;
-  std::vector<int> open;   // collection indices, innermost last
-  std::map<std::pair<ReportKind, uint8_t>, uint64_t> bits_so_far;
-  size_t first_report_id_offset = 0;
+namespace {
 
-  size_t i = 0;
-  while (i < bytes.size()) {
-    const size_t at = i;
-    const uint8_t prefix = bytes[i];
-    Item item;
-    item.offset = at;
-    item.depth = static_cast<int>(open.size());
-    if (prefix == 0xFE) {   // long item: size byte, tag byte, data
-      if (i + 3 > bytes.size()) return fail(at, "long item truncated: its size and tag bytes are missing");
-      const size_t n = bytes[i + 1];
-      if (i + 3 + n > bytes.size())
-        return fail(at, fmt::format("long item truncated: declares {} data bytes, {} remain", n, bytes.size() - i - 3));
-      item.long_item = true;
-      item.tag = bytes[i + 2];
-      item.size = static_cast<uint8_t>(n);
-      d.items.push_back(item);
-      i += 3 + n;
-      continue;   // no long item tags are defined: skipped, as the spec allows
+// One pass over the items, deciding as Linux 6.1's hid_open_report decides (see the header).
+class Parser {
+ public:
+  Parser(std::span<const uint8_t> bytes, const ParseOptions& options) : bytes_(bytes), options_(options) {}
+
+  std::expected<ReportDescriptor, ParseError> run() {
+    if (bytes_.empty()) return fail(0, "empty descriptor");
+    size_t i = 0;
+    while (i < bytes_.size()) {
+      const size_t at = i;
+      const uint8_t prefix = bytes_[i];
+      if ((prefix >> 4) == kLongItemTag) {
+        // Linux reads a long item's size and tag bytes and its data, then refuses it: no
+        // long item tags are defined, and hid_open_report takes short items only.
+        if (bytes_.size() - i < 3) return fail(at, "long item truncated: its size and tag bytes are missing");
+        const size_t n = bytes_[i + 1];
+        if (bytes_.size() - i - 3 < n)
+          return fail(at, fmt::format("long item truncated: declares {} data bytes, {} remain", n,
+                                      bytes_.size() - i - 3));
+        return fail(at, fmt::format("long item (prefix 0x{:02X}, tag 0x{:02X}, {} data bytes): Linux refuses "
+                                    "descriptors with long items",
+                                    prefix, bytes_[i + 2], n));
+      }
+      static constexpr std::array<uint8_t, 4> kSizes = {0, 1, 2, 4};
+      Item item;
+      item.offset = at;
+      item.depth = static_cast<int>(open_.size());
+      item.type = static_cast<ItemType>((prefix >> 2) & 0x3);
+      item.tag = prefix >> 4;
+      item.size = kSizes[prefix & 0x3];
+      if (bytes_.size() - i - 1 < item.size)
+        return fail(at, fmt::format("{} item truncated: declares {} data bytes, {} remain", item_name(item), item.size,
+                                    bytes_.size() - i - 1));
+      for (int b = 0; b < item.size; ++b) item.data |= uint32_t{bytes_[i + 1 + b]} << (8 * b);
+      i += 1 + item.size;
+      std::optional<ParseError> e;
+      switch (item.type) {
+        case ItemType::main: e = main_item(item); break;
+        case ItemType::global: e = global_item(item); break;
+        case ItemType::local: e = local_item(item); break;
+        case ItemType::reserved:
+          warn(at, fmt::format("item type 3 (reserved) in prefix 0x{:02X}; ignored", prefix));
+          break;
+      }
+      if (e) return std::unexpected(*e);
+      d_.items.push_back(item);
     }
-    static constexpr std::array<uint8_t, 4> kSizes = {0, 1, 2, 4};
-    const uint8_t size = kSizes[prefix & 0x3];
-    item.type = static_cast<ItemType>((prefix >> 2) & 0x3);
-    item.tag = prefix >> 4;
-    item.size = size;
-    if (i + 1 + size > bytes.size())
-      return fail(at, fmt::format("{} item truncated: declares {} data bytes, {} remain", item_name(item), size,
-                                  bytes.size() - i - 1));
-    uint32_t data = 0;
-    for (int b = 0; b < size; ++b) data |= uint32_t{bytes[i + 1 + b]} << (8 * b);
-    item.data = data;
-    i += 1 + size;
+    if (!open_.empty()) {
+      const Collection& c = d_.collections[static_cast<size_t>(open_.back())];
+      return fail(c.descriptor_offset, fmt::format("Collection never closed ({} open at the end)", open_.size()));
+    }
+    if (l_.delimiter_depth != 0)
+      return fail(l_.delimiter_offset, "Delimiter set never closed: no main item follows it");
+    finish();
+    return std::move(d_);
+  }
 
-    switch (item.type) {
-      case ItemType::main: {
-        // A Usage Page declared after short usages applies to them (HID 1.11 6.2.2.8; Linux's
-        // hid_concatenate_last_usage_page): re-page the trailing ones back to the first that
-        // already has the current page.
-        for (size_t k = l.usages.size(); k-- > 0;) {
-          if (!l.short_usage[k]) continue;
-          if (usage_page_of(l.usages[k].min) == g.usage_page) break;
-          l.usages[k] = {usage(g.usage_page, usage_id_of(l.usages[k].min)), usage(g.usage_page, usage_id_of(l.usages[k].max))};
-        }
-        switch (item.tag) {
-          case main_tag::kInput:
-          case main_tag::kOutput:
-          case main_tag::kFeature: {
-            const ReportKind kind = item.tag == main_tag::kInput    ? ReportKind::input
-                                    : item.tag == main_tag::kOutput ? ReportKind::output
-                                                                    : ReportKind::feature;
-            if (g.report_size > kMaxReportSizeBits)
-              return fail(at, fmt::format("{}: Report Size {} bits exceeds {}", item_name(item), g.report_size,
-                                          kMaxReportSizeBits));
-            if (g.report_count > kMaxReportCount)
-              return fail(at, fmt::format("{}: Report Count {} exceeds {}", item_name(item), g.report_count,
-                                          kMaxReportCount));
-            if (l.usage_min) return fail(l.usage_min_offset, "Usage Minimum without a Usage Maximum");
-            if (l.delimiter_depth != 0) return fail(at, fmt::format("{} inside an open Delimiter set", item_name(item)));
-            Field f;
-            f.kind = kind;
-            f.report_id = g.report_id;
-            f.bit_size = g.report_size;
-            f.count = g.report_count;
-            f.flags = data;
-            const auto [lmin, lmax] = extent(g.logical_min_raw, g.logical_min_size, g.logical_max_raw, g.logical_max_size);
-            const auto [pmin, pmax] =
-                extent(g.physical_min_raw, g.physical_min_size, g.physical_max_raw, g.physical_max_size);
-            if (!f.constant() && lmin > lmax)
-              return fail(at, fmt::format("{}: Logical Minimum {} above Logical Maximum {}", item_name(item), lmin, lmax));
-            // Extents beyond int32 only arise from unsigned 32-bit maxima; saturate them.
-            f.logical_min = static_cast<int32_t>(std::clamp<int64_t>(lmin, INT32_MIN, INT32_MAX));
-            f.logical_max = static_cast<int32_t>(std::clamp<int64_t>(lmax, INT32_MIN, INT32_MAX));
-            f.physical_min = static_cast<int32_t>(std::clamp<int64_t>(pmin, INT32_MIN, INT32_MAX));
-            f.physical_max = static_cast<int32_t>(std::clamp<int64_t>(pmax, INT32_MIN, INT32_MAX));
-            f.unit = g.unit;
-            f.unit_exponent = g.unit_exponent;
-            f.usages = std::move(l.usages);
-            f.collection = open.empty() ? -1 : open.back();
-            f.descriptor_offset = at;
-            uint64_t& pos = bits_so_far[{kind, g.report_id}];
-            f.bit_offset = static_cast<uint32_t>(pos);
-            pos += uint64_t{f.bit_size} * f.count;
-            if ((pos + 7) / 8 + 1 > kMaxReportBytes)
-              return fail(at, fmt::format("{} report {} grows past {} bytes", kind_name(kind), g.report_id,
-                                          kMaxReportBytes));
-            if (f.count > 0 && f.bit_size > 0) d.fields.push_back(std::move(f));
-            break;
-          }
-          case main_tag::kCollection: {
-            if (data > 0xFF) return fail(at, fmt::format("Collection type 0x{:X} does not fit one byte", data));
-            if (data > 0x06 && data < 0x80)
-              d.warnings.push_back(fmt::format("byte {}: Collection type 0x{:02X} is reserved", at, data));
-            if (open.size() >= kMaxCollectionDepth)
-              return fail(at, fmt::format("collections nested deeper than {}", kMaxCollectionDepth));
-            Collection c;
-            c.type = static_cast<CollectionType>(data);
-            c.usage = l.usages.empty() ? 0 : l.usages.front().min;
-            c.parent = open.empty() ? -1 : open.back();
-            c.descriptor_offset = at;
-            open.push_back(static_cast<int>(d.collections.size()));
-            d.collections.push_back(c);
-            break;
-          }
-          case main_tag::kEndCollection:
-            if (open.empty()) return fail(at, "End Collection without an open Collection");
-            open.pop_back();
-            item.depth = static_cast<int>(open.size());
-            break;
-          default:   // Linux warns and goes on; so do we, so that what works there works here
-            d.warnings.push_back(fmt::format("byte {}: main item tag 0x{:X} is reserved; ignored", at, item.tag));
-            break;
-        }
-        l = Locals{};   // local items apply to one main item
+ private:
+  static std::unexpected<ParseError> fail(size_t at, std::string m) { return std::unexpected(ParseError{at, std::move(m)}); }
+  static ParseError error(size_t at, std::string m) { return ParseError{at, std::move(m)}; }
+  void warn(size_t at, const std::string& m) { d_.warnings.push_back(fmt::format("byte {}: {}", at, m)); }
+
+  // A short usage takes the usage page's low 16 bits; a 4-byte one carries its own.
+  LocalUsage with_page(uint32_t data, uint8_t size) const {
+    if (size > 2) return {data, true};
+    return {usage(static_cast<uint16_t>(g_.usage_page), static_cast<uint16_t>(data)), false};
+  }
+
+  std::optional<ParseError> add_usage(size_t at, uint32_t data, uint8_t size) {
+    if (l_.usages.size() >= kMaxUsages)
+      return error(at, fmt::format("more than {} usages before one main item", kMaxUsages));
+    l_.usages.push_back(with_page(data, size));
+    return std::nullopt;
+  }
+
+  std::optional<ParseError> main_item(Item& item) {
+    const size_t at = item.offset;
+    // A Usage Page declared after short usages applies to them (HID 1.11 6.2.2.8): re-page the
+    // trailing ones back to the first that already has the current page, as Linux does
+    // (comparing the page as written, all 32 bits of it).
+    for (size_t k = l_.usages.size(); k-- > 0;) {
+      if (l_.usages[k].extended) continue;
+      if (usage_page_of(l_.usages[k].usage) == g_.usage_page) break;
+      l_.usages[k].usage = usage(static_cast<uint16_t>(g_.usage_page), usage_id_of(l_.usages[k].usage));
+    }
+    if (l_.usage_min_pending)
+      warn(l_.usage_min_offset,
+           fmt::format("Usage Minimum without a Usage Maximum before the {} at byte {}: ignored, as Linux does",
+                       item_name(item), at));
+    if (l_.delimiter_depth != 0)
+      warn(l_.delimiter_offset,
+           fmt::format("Delimiter set still open at the {} at byte {}: it closes there, as in Linux", item_name(item), at));
+    std::optional<ParseError> e;
+    switch (item.tag) {
+      case main_tag::kInput: e = data_item(item, ReportKind::input); break;
+      case main_tag::kOutput: e = data_item(item, ReportKind::output); break;
+      case main_tag::kFeature: e = data_item(item, ReportKind::feature); break;
+      case main_tag::kCollection: {
+        if (item.data > 0xFF)
+          warn(at, fmt::format("Collection data 0x{:X} is wider than a byte: its type is the low byte 0x{:02X}, as in "
+                               "Linux",
+                               item.data, item.data & 0xFF));
+        const uint32_t type = item.data & 0xFF;
+        if (type > 0x06 && type < 0x80) warn(at, fmt::format("Collection type 0x{:02X} is reserved", type));
+        if (open_.size() == kDeepCollections)
+          warn(at, fmt::format("collections nested deeper than {}: accepted (Linux sets no limit)", kDeepCollections));
+        Collection c;
+        c.type = static_cast<CollectionType>(type);
+        c.usage = l_.usages.empty() ? 0 : l_.usages.front().usage;
+        c.parent = open_.empty() ? -1 : open_.back();
+        c.descriptor_offset = at;
+        open_.push_back(static_cast<int>(d_.collections.size()));
+        d_.collections.push_back(c);
         break;
       }
-      case ItemType::global: {
-        switch (item.tag) {
-          case global_tag::kUsagePage:
-            if (data > 0xFFFF) return fail(at, fmt::format("Usage Page 0x{:X} does not fit 16 bits", data));
-            g.usage_page = static_cast<uint16_t>(data);
-            break;
-          case global_tag::kLogicalMin: g.logical_min_raw = data, g.logical_min_size = size; break;
-          case global_tag::kLogicalMax: g.logical_max_raw = data, g.logical_max_size = size; break;
-          case global_tag::kPhysicalMin: g.physical_min_raw = data, g.physical_min_size = size; break;
-          case global_tag::kPhysicalMax: g.physical_max_raw = data, g.physical_max_size = size; break;
-          case global_tag::kUnitExponent:
-            // Spec: a 4-bit signed nibble; some descriptors write a whole signed byte.
-            g.unit_exponent = (data & ~0xFu) == 0 ? static_cast<int8_t>(data >= 8 ? int(data) - 16 : int(data))
-                                                  : static_cast<int8_t>(sign_extend(data, size));
-            break;
-          case global_tag::kUnit: g.unit = data; break;
-          case global_tag::kReportSize: g.report_size = data; break;
-          case global_tag::kReportCount: g.report_count = data; break;
-          case global_tag::kReportId:
-            if (data == 0) return fail(at, "Report ID 0 is reserved");
-            if (data > 0xFF) return fail(at, fmt::format("Report ID {} does not fit one byte", data));
-            g.report_id = static_cast<uint8_t>(data);
-            if (!d.uses_report_ids) first_report_id_offset = at;
-            d.uses_report_ids = true;
-            break;
-          case global_tag::kPush:
-            if (stack.size() >= kMaxPushDepth) return fail(at, fmt::format("Push nested deeper than {}", kMaxPushDepth));
-            stack.push_back(g);
-            break;
-          case global_tag::kPop:
-            if (stack.empty()) return fail(at, "Pop without a Push (global stack underflow)");
-            g = stack.back();
-            stack.pop_back();
-            break;
-          default: return fail(at, fmt::format("global item tag 0x{:X} is reserved", item.tag));
-        }
+      case main_tag::kEndCollection:
+        if (open_.empty()) return error(at, "End Collection without an open Collection");
+        open_.pop_back();
+        item.depth = static_cast<int>(open_.size());
         break;
-      }
-      case ItemType::local: {
-        switch (item.tag) {
-          case local_tag::kUsage: {
-            const Usage u = local_usage(data, size, g.usage_page);
-            if (l.delimiter_depth > 0) {
-              if (l.delimited_taken) break;
-              l.delimited_taken = true;
-            }
-            l.usages.push_back({u, u});
-            l.short_usage.push_back(size <= 2);
-            break;
-          }
-          case local_tag::kUsageMin:
-            l.usage_min = local_usage(data, size, g.usage_page);
-            l.usage_min_offset = at;
-            l.usage_min_short = size <= 2;
-            break;
-          case local_tag::kUsageMax: {
-            if (!l.usage_min) return fail(at, "Usage Maximum without a Usage Minimum");
-            const Usage hi = local_usage(data, size, g.usage_page);
-            if (usage_page_of(hi) != usage_page_of(*l.usage_min))
-              return fail(at, "Usage Minimum and Maximum on different usage pages");
-            if (hi < *l.usage_min)
-              return fail(at, fmt::format("Usage Maximum 0x{:X} below Usage Minimum 0x{:X}", usage_id_of(hi),
-                                          usage_id_of(*l.usage_min)));
-            l.usages.push_back({*l.usage_min, hi});
-            l.short_usage.push_back(size <= 2 && l.usage_min_short);
-            l.usage_min.reset();
-            break;
-          }
-          case local_tag::kDesignatorIndex:
-          case local_tag::kDesignatorMin:
-          case local_tag::kDesignatorMax:
-          case local_tag::kStringIndex:
-          case local_tag::kStringMin:
-          case local_tag::kStringMax: break;   // physical descriptors and strings: not used here
-          case local_tag::kDelimiter:
-            if (data == 1) {
-              if (l.delimiter_depth > 0) return fail(at, "nested Delimiter sets");
-              l.delimiter_depth = 1;
-              l.delimited_taken = false;
-            } else if (data == 0) {
-              if (l.delimiter_depth == 0) return fail(at, "Delimiter close without an open set");
-              l.delimiter_depth = 0;
-            } else {
-              return fail(at, fmt::format("Delimiter value {} (0 closes, 1 opens)", data));
-            }
-            break;
-          default:
-            d.warnings.push_back(fmt::format("byte {}: local item tag 0x{:X} is reserved; ignored", at, item.tag));
-            break;
-        }
-        break;
-      }
-      case ItemType::reserved:
-        d.warnings.push_back(fmt::format("byte {}: item type 3 (reserved) in prefix 0x{:02X}; ignored", at, prefix));
+      default:   // Linux warns and goes on; so do we, so that what works there works here
+        warn(at, fmt::format("main item tag 0x{:X} is reserved; ignored", item.tag));
         break;
     }
-    d.items.push_back(item);
+    l_ = Locals{};   // local items apply to one main item
+    return e;
   }
-  if (!open.empty()) {
-    const Collection& c = d.collections[static_cast<size_t>(open.back())];
-    return fail(c.descriptor_offset, fmt::format("Collection never closed ({} open at the end)", open.size()));
+
+  std::optional<ParseError> data_item(const Item& item, ReportKind kind) {
+    const size_t at = item.offset;
+    // The report exists from its first main item on, whether that item has data or not.
+    Report* report = nullptr;
+    for (Report& r : d_.reports)
+      if (r.kind == kind && r.id == g_.report_id) report = &r;
+    if (!report) {
+      d_.reports.push_back(Report{kind, g_.report_id, 0, at});
+      report = &d_.reports.back();
+    }
+    // Linux's check, padding included: unsigned when the minimum is not negative.
+    const bool range_ok = g_.logical_min < 0
+                              ? g_.logical_max >= g_.logical_min
+                              : static_cast<uint32_t>(g_.logical_max) >= static_cast<uint32_t>(g_.logical_min);
+    if (!range_ok)
+      return error(at, fmt::format("{}: Logical Minimum {} above Logical Maximum {}", item_name(item), g_.logical_min,
+                                   field_maximum(g_.logical_min, g_.logical_max)));
+    Field f;
+    f.kind = kind;
+    f.report_id = g_.report_id;
+    f.bit_size = g_.report_size;
+    f.count = g_.report_count;
+    f.flags = item.data;
+    f.logical_min = g_.logical_min;
+    f.logical_max = field_maximum(g_.logical_min, g_.logical_max);
+    f.physical_min = g_.physical_min;
+    f.physical_max = field_maximum(g_.physical_min, g_.physical_max);
+    f.unit = g_.unit;
+    f.unit_exponent = g_.unit_exponent;
+    f.usages = as_ranges(l_.usages);
+    f.collection = open_.empty() ? -1 : open_.back();
+    f.descriptor_offset = at;
+    f.bit_offset = static_cast<uint32_t>(report->bits);
+    report->bits += uint64_t{f.bit_size} * f.count;
+    // One byte of the buffer is kept for the report id, numbered or not.
+    if (report->bits > (uint64_t{options_.max_report_buffer} - 1) * 8)
+      return error(at, fmt::format("{} report {} grows past {} bytes ({} bytes of data and the id byte)", kind_name(kind),
+                                   g_.report_id, options_.max_report_buffer, (report->bits + 7) / 8));
+    if (!f.usages.empty()) {
+      size_t& n = usage_fields_[{kind, g_.report_id}];
+      if (++n == kMaxFieldsPerReport + 1)
+        warn(at, fmt::format("{} report {} has more than {} fields with usages: Linux drops this one and those after it "
+                             "(hidraw still carries their bits)",
+                             kind_name(kind), g_.report_id, kMaxFieldsPerReport));
+    }
+    if (f.count > 0 && f.bit_size > 0) d_.fields.push_back(std::move(f));
+    return std::nullopt;
   }
-  if (d.uses_report_ids)
-    for (const Field& f : d.fields)
-      if (f.report_id == 0)
-        return fail(f.descriptor_offset,
-                    fmt::format("{} item before the first Report ID (byte {}) in a descriptor that uses report ids",
-                                kind_name(f.kind), first_report_id_offset));
-  if (d.fields.empty() && d.items.empty()) return fail(0, "empty descriptor");
-  return d;
+
+  std::optional<ParseError> global_item(const Item& item) {
+    const size_t at = item.offset;
+    const uint32_t data = item.data;
+    const int32_t sdata = sign_extend(data, item.size);
+    switch (item.tag) {
+      case global_tag::kUsagePage:
+        if (data > 0xFFFF)
+          warn(at, fmt::format("Usage Page 0x{:X} is wider than 16 bits: usages take its low 16 bits, as in Linux", data));
+        g_.usage_page = data;
+        break;
+      case global_tag::kLogicalMin: g_.logical_min = sdata; break;
+      // The spec makes extents signed; descriptors commonly write an unsigned maximum in a
+      // short item (0..255 as 15 00 25 FF). As Linux does: the minimum in force decides.
+      case global_tag::kLogicalMax: g_.logical_max = g_.logical_min < 0 ? sdata : static_cast<int32_t>(data); break;
+      case global_tag::kPhysicalMin: g_.physical_min = sdata; break;
+      case global_tag::kPhysicalMax: g_.physical_max = g_.physical_min < 0 ? sdata : static_cast<int32_t>(data); break;
+      case global_tag::kUnitExponent:
+        // Spec: a 4-bit signed nibble; some descriptors write a whole signed value.
+        g_.unit_exponent = (static_cast<uint32_t>(sdata) & ~0xFu) == 0 ? (sdata >= 8 ? sdata - 16 : sdata) : sdata;
+        break;
+      case global_tag::kUnit: g_.unit = data; break;
+      case global_tag::kReportSize:
+        if (data > kMaxReportSizeBits)
+          return error(at, fmt::format("Report Size {} bits exceeds {}", data, kMaxReportSizeBits));
+        g_.report_size = data;
+        break;
+      case global_tag::kReportCount:
+        if (data > kMaxUsages) return error(at, fmt::format("Report Count {} exceeds {}", data, kMaxUsages));
+        g_.report_count = data;
+        break;
+      case global_tag::kReportId:
+        if (data == 0) return error(at, "Report ID 0 is reserved");
+        if (data > 0xFF) return error(at, fmt::format("Report ID {} does not fit one byte", data));
+        g_.report_id = static_cast<uint8_t>(data);
+        if (!first_report_id_) first_report_id_ = at;
+        break;
+      case global_tag::kPush:
+        if (stack_.size() >= kMaxPushDepth)
+          return error(at, fmt::format("Push nested deeper than {} (Linux's global stack)", kMaxPushDepth));
+        stack_.push_back(g_);
+        break;
+      case global_tag::kPop:
+        if (stack_.empty()) return error(at, "Pop without a Push (global stack underflow)");
+        g_ = stack_.back();   // the report id too: items after a Pop may be report 0 again
+        stack_.pop_back();
+        break;
+      default: return error(at, fmt::format("global item tag 0x{:X} is reserved", item.tag));
+    }
+    return std::nullopt;
+  }
+
+  std::optional<ParseError> local_item(const Item& item) {
+    const size_t at = item.offset;
+    const uint32_t data = item.data;
+    const bool alternative = l_.delimiter_sets > 1;   // a later Delimiter set: Linux keeps the first
+    switch (item.tag) {
+      case local_tag::kUsage:
+        if (!alternative) return add_usage(at, data, item.size);
+        break;
+      case local_tag::kUsageMin:
+        if (alternative) break;
+        l_.usage_min = data;
+        l_.usage_min_seen = l_.usage_min_pending = true;
+        l_.usage_min_offset = at;
+        break;
+      case local_tag::kUsageMax: {
+        if (alternative) break;
+        if (!l_.usage_min_seen)
+          warn(at, "Usage Maximum without a Usage Minimum: the range starts at 0, as in Linux");
+        l_.usage_min_pending = false;
+        // Linux's arithmetic, unsigned 32-bit throughout: a range that would pass the usages
+        // one main item may have (a Minimum above the Maximum wraps to such a range) is cut
+        // to the usages left, counted from the minimum.
+        const uint32_t min = l_.usage_min;
+        const auto used = static_cast<uint32_t>(l_.usages.size());
+        uint32_t last = data;
+        if (data - min + used >= kMaxUsages) {
+          last = kMaxUsages - used + min - 1;
+          if (min > data)
+            warn(at, fmt::format("Usage Minimum 0x{:X} (byte {}) above Usage Maximum 0x{:X}: Linux takes the {} usages "
+                                 "from the minimum up",
+                                 min, l_.usage_min_offset, data, kMaxUsages - used));
+          else
+            warn(at, fmt::format("usage range 0x{:X}..0x{:X} passes the {} usages of one main item: cut to 0x{:X}..0x{:X}"
+                                 ", as in Linux",
+                                 min, data, kMaxUsages, min, last));
+          if (last == 0) return error(at, fmt::format("no usage left for this Usage Maximum ({} before one main item)",
+                                                      kMaxUsages));
+        } else if (min > data) {
+          warn(at, fmt::format("Usage Minimum 0x{:X} (byte {}) above Usage Maximum 0x{:X}: no usages, as in Linux", min,
+                               l_.usage_min_offset, data));
+        }
+        // Each usage of the range takes the page as the Maximum's size says. The loop is
+        // Linux's too: a range ending at 0xFFFFFFFF wraps on until the usages run out.
+        for (uint32_t n = min; n <= last; ++n)
+          if (auto e = add_usage(at, n, item.size)) return e;
+        break;
+      }
+      case local_tag::kDesignatorIndex:
+      case local_tag::kDesignatorMin:
+      case local_tag::kDesignatorMax:
+      case local_tag::kStringIndex:
+      case local_tag::kStringMin:
+      case local_tag::kStringMax: break;   // physical descriptors and strings: not used here
+      case local_tag::kDelimiter:
+        if (data != 0) {
+          if (l_.delimiter_depth > 0) return error(at, "nested Delimiter sets");
+          if (data != 1) warn(at, fmt::format("Delimiter value {}: opens a set, as any value but 0 does in Linux", data));
+          l_.delimiter_depth = 1;
+          ++l_.delimiter_sets;
+          l_.delimiter_offset = at;
+        } else {
+          if (l_.delimiter_depth == 0) return error(at, "Delimiter close without an open set");
+          l_.delimiter_depth = 0;
+        }
+        break;
+      default:
+        warn(at, fmt::format("local item tag 0x{:X} is reserved; ignored", item.tag));
+        break;
+    }
+    return std::nullopt;
+  }
+
+  // Linux numbers each kind on its own: a kind is numbered when one of its reports has an id.
+  void finish() {
+    for (const ReportKind kind : {ReportKind::input, ReportKind::output, ReportKind::feature}) {
+      const bool numbered = d_.numbered(kind);
+      d_.uses_report_ids = d_.uses_report_ids || numbered;
+      for (Field& f : d_.fields)
+        if (f.kind == kind) f.numbered = numbered;
+    }
+    for (const Report& r : d_.reports) {
+      if (r.id != 0 || !first_report_id_) continue;
+      const char* k = kind_name(r.kind);
+      // Before the first Report ID, or after a Pop back to a state without one.
+      if (d_.numbered(r.kind))
+        warn(r.descriptor_offset,
+             fmt::format("{} item with no Report ID in force (the first is at byte {}): Linux makes it {} report 0, "
+                         "which the device sends with a leading 0x00 byte",
+                         k, *first_report_id_, k));
+      else
+        warn(r.descriptor_offset,
+             fmt::format("{} item with no Report ID in force (the first is at byte {}): Linux makes it {} report 0; "
+                         "no {} report has an id, so they carry no id byte",
+                         k, *first_report_id_, k, k));
+    }
+    // In descriptor order: some warnings are only known later than the byte they name.
+    std::stable_sort(d_.warnings.begin(), d_.warnings.end(), [](const std::string& a, const std::string& b) {
+      return std::stoul(a.substr(5)) < std::stoul(b.substr(5));
+    });
+  }
+
+  std::span<const uint8_t> bytes_;
+  ParseOptions options_;
+  ReportDescriptor d_;
+  Globals g_;
+  std::vector<Globals> stack_;
+  Locals l_;
+  std::vector<int> open_;   // collection indices, innermost last
+  std::map<std::pair<ReportKind, uint8_t>, size_t> usage_fields_;
+  std::optional<size_t> first_report_id_;
+};
+
+}  // namespace
+
+std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uint8_t> bytes,
+                                                             const ParseOptions& options) {
+  return Parser(bytes, options).run();
 }
 
 std::optional<FieldRef> find_usage(const ReportDescriptor& d, ReportKind kind, Usage u,
@@ -395,8 +519,9 @@ std::optional<FieldRef> find_usage(const ReportDescriptor& d, ReportKind kind, U
   return std::nullopt;
 }
 
-std::expected<uint8_t, std::string> report_id_of(const ReportDescriptor& d, std::span<const uint8_t> report) {
-  if (!d.uses_report_ids) return uint8_t{0};
+std::expected<uint8_t, std::string> report_id_of(const ReportDescriptor& d, std::span<const uint8_t> report,
+                                                 ReportKind kind) {
+  if (!d.numbered(kind)) return uint8_t{0};
   if (report.empty()) return std::unexpected(std::string("empty report (no report id byte)"));
   return report[0];
 }
@@ -405,6 +530,7 @@ namespace {
 
 std::expected<uint64_t, std::string> element_position(const Field& f, uint32_t index, size_t report_bytes,
                                                       uint8_t first_byte, bool uses_report_ids) {
+  uses_report_ids = uses_report_ids && f.numbered;
   if (index >= f.count)
     return std::unexpected(fmt::format("element {} of a field of {}", index, f.count));
   if (f.bit_size > 32) return std::unexpected(fmt::format("field of {} bits: wider than 32", f.bit_size));
@@ -438,7 +564,7 @@ std::expected<int32_t, std::string> read_element(const Field& f, uint32_t index,
 
 std::expected<void, std::string> write_element(const Field& f, uint32_t index, int64_t value,
                                                std::span<uint8_t> report, bool uses_report_ids) {
-  if (uses_report_ids && !report.empty()) report[0] = f.report_id;
+  if (uses_report_ids && f.numbered && !report.empty()) report[0] = f.report_id;
   auto pos = element_position(f, index, report.size(), report.empty() ? 0 : report[0], uses_report_ids);
   if (!pos) return std::unexpected(pos.error());
   const auto v = static_cast<uint64_t>(value);

@@ -7,12 +7,41 @@
 // Parsing follows the spec's item state machine: global items (usage page, logical/physical
 // ranges, unit, report size/count/id) persist and can be pushed and popped; local items
 // (usages, usage ranges) apply to the next main item only; main items (input, output, feature,
-// collection, end collection) create fields and the collection tree. Like the Linux HID core,
-// a logical or physical maximum that reads negative while its minimum is not is taken as
-// unsigned (descriptors write 0..255 as 15 00 25 FF), a Usage Page declared after short
-// usages applies to them, and reserved main and local tags, reserved item types and collection
-// types are ignored with a warning (a device that works under Linux must work here). Every
-// rejection names the byte offset.
+// collection, end collection) create fields and the collection tree.
+//
+// What it accepts and refuses is what Linux 6.1's HID core (hid_open_report, the kernel of
+// Debian 12) accepts and refuses, decision for decision: a device that works under Linux must
+// work here, and a descriptor Linux refuses never reaches a program on Linux, so accepting it
+// would only hide the fault. tests/kernel/hid_oracle_test.cpp checks this against the kernel
+// itself, field by field, on a corpus of real devices' descriptors and crafted edge cases
+// (tests/data/hid-descriptors); docs/kernel-tests.md lists the differences that are by design.
+//   Accepted as Linux does, each with a warning in ReportDescriptor::warnings:
+//   - main items before the first Report ID: they form report 0 of their kind; a kind that
+//     also has numbered reports then takes report 0 with a leading 0x00 byte (Linux numbers
+//     each kind separately: numbered());
+//   - a Delimiter set still open at a main item (the main item closes it); of the sets, the
+//     usages before and inside the first count, the later sets are alternatives and dropped;
+//   - collections nested to any depth (warned past 64);
+//   - Usage Minimum above Usage Maximum: like any range that passes the 12288 usages one main
+//     item may have, it gives the 12288 usages from the minimum up (Linux's clamp);
+//   - Usage Minimum without Usage Maximum (ignored) and Usage Maximum without Minimum (from 0);
+//   - wider data than a field holds: a Collection type or Usage Page wider than a byte or 16
+//     bits (their low byte / 16 bits), a Delimiter value other than 0 or 1 (opens);
+//   - reserved main and local tags, reserved item types and collection types (ignored);
+//   - more than 256 fields with usages in one report (Linux drops the extra ones; we keep them,
+//     since hidraw still carries their bits).
+//   Silently, as Linux does: a logical or physical maximum is read unsigned when the minimum
+//   before it is not negative (0..255 as 15 00 25 FF); a Usage Page declared after short usages
+//   applies to them; Pushes left open at the end; Report Size or Count 0.
+//   Refused, as Linux refuses, naming the byte: any long item (prefixes 0xF0-0xFF); a truncated
+//   item; Push nested deeper than 4 and Pop without Push; Report Size above 256 bits, Report
+//   Count above 12288 and Report ID 0 or above 255, at the item itself; a reserved global tag;
+//   more than 12288 usages before one main item; a logical maximum below the minimum, padding
+//   included; End Collection without a Collection and a Collection or Delimiter set still open
+//   at the end; an empty descriptor; a report longer than the transport's buffer
+//   (ParseOptions: 16384 bytes on USB, I2C and Bluetooth; uhid, whose limit is 4096, passes
+//   kUhidMaxReportBuffer).
+// Every rejection and every warning names the byte offset.
 #include <cstdint>
 #include <expected>
 #include <optional>
@@ -76,17 +105,27 @@ struct UsageRange {
 // One main item's worth of report data: `count` elements of `bit_size` bits each.
 struct Field {
   ReportKind kind = ReportKind::input;
-  uint8_t report_id = 0;      // 0: the descriptor uses no report ids
+  // 0: the descriptor uses no report ids, or the field comes before the first Report ID
+  // (Linux's report 0).
+  uint8_t report_id = 0;
+  // Its kind's reports start with a report id byte (0x00 for report 0). Linux numbers input,
+  // output and feature reports separately: a kind whose only report is report 0 is not
+  // numbered even when the others are. read_element and write_element count the id byte only
+  // when this and their uses_report_ids say so, so a caller passing the descriptor's
+  // uses_report_ids reads every kind right.
+  bool numbered = true;
   uint32_t bit_offset = 0;    // from the first data byte, after the report id byte if any
   uint32_t bit_size = 0;
   uint32_t count = 0;
   uint32_t flags = 0;
+  // An unsigned 32-bit maximum above INT32_MAX (minimum not negative) reads INT32_MAX here;
+  // Linux stores the same bits in an s32 and shows them negative.
   int32_t logical_min = 0, logical_max = 0;
   int32_t physical_min = 0, physical_max = 0;   // both 0: same as logical (spec)
   uint32_t unit = 0;
-  int8_t unit_exponent = 0;
+  int32_t unit_exponent = 0;   // a nibble 0..15 read as -8..7, any other value as written
   // Variables: one usage per element (the last repeats, as the spec says); arrays: the usages
-  // an element's value indexes, in order, as ranges.
+  // an element's value indexes, in order, as ranges of consecutive usages. Empty: padding.
   std::vector<UsageRange> usages;
   int collection = -1;        // innermost enclosing collection, index into collections
   size_t descriptor_offset = 0;   // byte offset of the main item, for messages
@@ -117,22 +156,37 @@ struct Item {
   uint8_t tag = 0;
   uint8_t size = 0;       // data bytes: 0, 1, 2 or 4 (long items: their data length)
   uint32_t data = 0;      // unsigned, little-endian; long items: 0
-  bool long_item = false;
+  bool long_item = false; // never in a parsed descriptor: Linux refuses long items
   int depth = 0;          // collection nesting at this item
 };
 // The spec's name of an item ("Usage Page", "Logical Minimum", "Input", ...).
 std::string item_name(const Item& item);
 
+// One report: all the main items of one kind and report id.
+struct Report {
+  ReportKind kind = ReportKind::input;
+  uint8_t id = 0;
+  uint64_t bits = 0;              // data bits, padding included, the id byte not
+  size_t descriptor_offset = 0;   // of its first main item
+};
+
 struct ReportDescriptor {
   std::vector<Item> items;
   std::vector<Collection> collections;
+  // Main items with data bits (padding too: a constant field, or one without usages); items
+  // of Report Size or Count 0 carry nothing and make no field.
   std::vector<Field> fields;
-  bool uses_report_ids = false;
-  std::vector<std::string> warnings;   // "byte N: ...": what was ignored
+  // Every report a main item names, in the order Linux lists them per kind (first use).
+  std::vector<Report> reports;
+  bool uses_report_ids = false;        // some kind is numbered
+  std::vector<std::string> warnings;   // "byte N: ...": what was ignored or read as Linux reads it
 
+  // Whether `kind`'s reports start with a report id byte: some report of that kind has an id.
+  bool numbered(ReportKind kind) const;
   // Report ids that carry `kind` data, ascending (one entry 0 without report ids).
   std::vector<uint8_t> report_ids(ReportKind kind) const;
-  // Length of the report in bytes including the id byte when ids are used; 0 if none.
+  // Length of the report in bytes as it travels, the id byte included when its kind is
+  // numbered; 0 if it has no data.
   size_t report_size(ReportKind kind, uint8_t report_id) const;
 };
 
@@ -142,7 +196,20 @@ struct ParseError {
   std::string what() const;   // "byte N: message"
 };
 
-std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uint8_t> bytes);
+// Linux refuses a descriptor one of whose reports needs more than the transport's report
+// buffer, one byte kept for the report id (hid_add_field's check, at parse time): 16384 bytes
+// (HID_MAX_BUFFER_SIZE) on USB, I2C and Bluetooth, 4096 (UHID_DATA_MAX) on uhid. The limit
+// belongs to the transport, not the descriptor, so it is an option: the default is the
+// common one, and code that creates uhid devices (or checks a descriptor for them) passes
+// kUhidMaxReportBuffer.
+constexpr size_t kMaxReportBuffer = 16384;
+constexpr size_t kUhidMaxReportBuffer = 4096;
+struct ParseOptions {
+  size_t max_report_buffer = kMaxReportBuffer;   // bytes, the id byte included
+};
+
+std::expected<ReportDescriptor, ParseError> parse_descriptor(std::span<const uint8_t> bytes,
+                                                             const ParseOptions& options = {});
 
 // A field element found by usage.
 struct FieldRef {
@@ -153,12 +220,15 @@ struct FieldRef {
 std::optional<FieldRef> find_usage(const ReportDescriptor& d, ReportKind kind, Usage u,
                                    std::optional<uint8_t> report_id = std::nullopt);
 
-// The report id of a received report: its first byte when ids are used, else 0.
-std::expected<uint8_t, std::string> report_id_of(const ReportDescriptor& d, std::span<const uint8_t> report);
+// The report id of a received report of `kind`: its first byte when that kind is numbered,
+// else 0.
+std::expected<uint8_t, std::string> report_id_of(const ReportDescriptor& d, std::span<const uint8_t> report,
+                                                 ReportKind kind = ReportKind::input);
 
 // The raw logical value of element `index`, sign-extended when the logical minimum is
-// negative. `report` includes the id byte when ids are used. Errors: wrong report id, a report
-// too short for the field, a field wider than 32 bits.
+// negative. `report` includes the id byte when ids are used (uses_report_ids, and the field's
+// kind is numbered). Errors: wrong report id, a report too short for the field, a field wider
+// than 32 bits.
 std::expected<int32_t, std::string> read_element(const Field& f, uint32_t index, std::span<const uint8_t> report,
                                                  bool uses_report_ids);
 // Writes the element (truncated to its bit size); the report buffer must be long enough.

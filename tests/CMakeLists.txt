@@ -141,11 +141,17 @@ target_link_libraries(kernel_can_oracle_test PRIVATE GTest::gtest_main pd_firmwa
 # v4l2-ctl against pd-diag camera info, and vivid's colour bars through our YUYV decode.
 add_executable(kernel_v4l2_oracle_test kernel/v4l2_oracle_test.cpp)
 target_link_libraries(kernel_v4l2_oracle_test PRIVATE GTest::gtest_main pd_linux_backends)
+# The kernel's HID report-descriptor parser (debugfs rdesc on uhid devices) against ours, on a
+# corpus of real devices' descriptors (tests/data/hid-descriptors, copied to the guest's /data).
+add_executable(kernel_hid_oracle_test kernel/hid_oracle_test.cpp)
+target_link_libraries(kernel_hid_oracle_test PRIVATE GTest::gtest_main pd_linux_backends)
 add_test(NAME kernel_vm_socketcan_hidapi_and_v4l2
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 420 tool:$<TARGET_FILE:pd-mockd> tool:$<TARGET_FILE:pd-diag>
     tool:$<TARGET_FILE:pd-remote>
     $<TARGET_FILE:kernel_socketcan_test> $<TARGET_FILE:kernel_hidapi_test> $<TARGET_FILE:kernel_v4l2_test>
-    $<TARGET_FILE:kernel_pd_remote_test> $<TARGET_FILE:kernel_can_oracle_test> $<TARGET_FILE:kernel_v4l2_oracle_test>)
+    data:${CMAKE_CURRENT_SOURCE_DIR}/data/hid-descriptors
+    $<TARGET_FILE:kernel_pd_remote_test> $<TARGET_FILE:kernel_can_oracle_test> $<TARGET_FILE:kernel_v4l2_oracle_test>
+    $<TARGET_FILE:kernel_hid_oracle_test>)
 # Alone: the guest's emulated CPU keeps the WAM's real-time cycle only when nothing else
 # competes for the host's cores.
 set_tests_properties(kernel_vm_socketcan_hidapi_and_v4l2 PROPERTIES TIMEOUT 600 COST 5000 RUN_SERIAL TRUE)

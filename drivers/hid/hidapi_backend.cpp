@@ -53,8 +53,8 @@ std::string device_error(hid_device* d) {
 
 class HidapiDevice final : public HidDevice {
  public:
-  HidapiDevice(hid_device* d, std::string path, bool uses_report_ids)
-      : d_(d), path_(std::move(path)), uses_report_ids_(uses_report_ids) {}
+  HidapiDevice(hid_device* d, std::string path, bool numbered_outputs)
+      : d_(d), path_(std::move(path)), numbered_outputs_(numbered_outputs) {}
   ~HidapiDevice() override { hid_close(d_); }
 
   std::expected<std::optional<std::vector<uint8_t>>, std::string> read(std::chrono::milliseconds timeout) override {
@@ -73,9 +73,10 @@ class HidapiDevice final : public HidDevice {
   }
 
   std::expected<void, std::string> write(std::span<const uint8_t> report) override {
-    // hidraw takes the report number first; 0 for devices without numbered reports.
+    // hidraw takes the report number first; 0 for devices whose output reports are not
+    // numbered (Linux numbers each kind apart: a device may number its inputs only).
     std::vector<uint8_t> buf;
-    if (!uses_report_ids_) buf.push_back(0);
+    if (!numbered_outputs_) buf.push_back(0);
     buf.insert(buf.end(), report.begin(), report.end());
     const int n = hid_write(d_, buf.data(), buf.size());
     if (n < 0) return std::unexpected(fmt::format("write: {}", device_error(d_)));
@@ -90,7 +91,7 @@ class HidapiDevice final : public HidDevice {
  private:
   hid_device* d_;
   std::string path_;
-  bool uses_report_ids_;
+  bool numbered_outputs_;
 };
 
 std::atomic<int> g_backends{0};
@@ -168,10 +169,10 @@ std::expected<std::unique_ptr<HidDevice>, std::string> HidapiBackend::open(const
   if (auto r = check_hidraw_node(info.path); !r) return std::unexpected(r.error());
   hid_device* d = hid_open_path(info.path.c_str());
   if (!d) return std::unexpected(fmt::format("{}: open: {}", info.path, device_error(nullptr)));
-  bool uses_ids = false;
+  bool numbered_outputs = false;
   if (auto desc = read_sysfs_report_descriptor(info.path))
-    if (auto parsed = fw::hid::parse_descriptor(*desc)) uses_ids = parsed->uses_report_ids;
-  return std::unique_ptr<HidDevice>(new HidapiDevice(d, info.path, uses_ids));
+    if (auto parsed = fw::hid::parse_descriptor(*desc)) numbered_outputs = parsed->numbered(fw::hid::ReportKind::output);
+  return std::unique_ptr<HidDevice>(new HidapiDevice(d, info.path, numbered_outputs));
 }
 
 }  // namespace pd::drivers

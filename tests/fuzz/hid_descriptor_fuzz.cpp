@@ -36,7 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   for (const hid::Field& f : d->fields) {
     const size_t bytes = d->report_size(f.kind, f.report_id);
-    if (bytes > 16385 || (uint64_t{f.bit_offset} + uint64_t{f.bit_size} * f.count + 7) / 8 + (d->uses_report_ids ? 1 : 0) > bytes)
+    if (bytes > 16385 || (uint64_t{f.bit_offset} + uint64_t{f.bit_size} * f.count + 7) / 8 + (d->numbered(f.kind) ? 1 : 0) > bytes)
       __builtin_trap();
     for (uint32_t k = 0; k < std::min<uint32_t>(f.count, 64); ++k) {
       (void)f.usage_of_element(k);

@@ -1,6 +1,11 @@
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <sstream>
 
 #include "firmware_iface/hid_descriptor.h"
 #include "firmware_iface/phantom_hid_report.h"
@@ -271,22 +276,40 @@ TEST(HidDescriptor, MalformedDescriptorsAreRejectedNamingTheByte) {
       {"end without collection", {0x05, 0x01, 0xC0}, 2, "End Collection without an open Collection"},
       {"collection never closed", {0x05, 0x01, 0xA1, 0x01, 0xA1, 0x00, 0xC0}, 2, "Collection never closed"},
       {"pop underflow", {0x05, 0x01, 0xB4}, 2, "Pop without a Push"},
-      {"push overflow", std::vector<uint8_t>(17, 0xA4), 16, "Push nested deeper"},
-      {"report size absurd", {0x76, 0x00, 0x10, 0x95, 0x01, 0x81, 0x02}, 5, "Report Size 4096 bits"},
-      {"report count absurd", {0x75, 0x08, 0x97, 0xA0, 0x86, 0x01, 0x00, 0x81, 0x02}, 7, "Report Count 100000"},
+      // Linux's global stack holds 4: the fifth Push is refused (was 16 here).
+      {"push overflow", std::vector<uint8_t>(17, 0xA4), 4, "Push nested deeper than 4"},
+      // Report Size and Count are checked at their own item, as Linux does, used or not (was
+      // at the next main item here).
+      {"report size absurd", {0x76, 0x00, 0x10, 0x95, 0x01, 0x81, 0x02}, 0, "Report Size 4096 bits"},
+      {"report count absurd", {0x75, 0x08, 0x97, 0xA0, 0x86, 0x01, 0x00, 0x81, 0x02}, 2, "Report Count 100000"},
       {"report too long", {0x76, 0x00, 0x01, 0x96, 0x00, 0x30, 0x81, 0x02}, 6, "grows past 16384 bytes"},
       {"report id 0", {0x85, 0x00}, 0, "Report ID 0 is reserved"},
       {"reserved global tag", {0xC5, 0x00}, 0, "global item tag 0xC"},
-      {"usage max without min", {0x05, 0x09, 0x29, 0x03}, 2, "Usage Maximum without a Usage Minimum"},
-      {"usage min without max", {0x05, 0x09, 0x19, 0x01, 0x75, 0x01, 0x95, 0x01, 0x81, 0x02}, 2,
-       "Usage Minimum without a Usage Maximum"},
-      {"usage range backwards", {0x05, 0x09, 0x19, 0x05, 0x29, 0x03}, 4, "Usage Maximum 0x3 below"},
+      // Usage Maximum without Minimum, Minimum without Maximum, Minimum above Maximum, items
+      // before the first Report ID and a Collection's data wider than a byte were refused
+      // here; Linux takes them, and so does the parser now (tests below).
       {"logical range backwards", {0x15, 0x10, 0x25, 0x05, 0x75, 0x08, 0x95, 0x01, 0x81, 0x02}, 8,
        "Logical Minimum 16 above Logical Maximum 5"},
-      {"field before the first report id", {0x75, 0x08, 0x95, 0x01, 0x81, 0x02, 0x85, 0x01, 0x81, 0x02}, 4,
-       "before the first Report ID"},
+      {"logical range backwards in padding", {0x15, 0x10, 0x25, 0x05, 0x75, 0x08, 0x95, 0x01, 0x81, 0x03}, 8,
+       "Logical Minimum 16 above Logical Maximum 5"},
       {"unbalanced delimiter", {0xA9, 0x00}, 0, "Delimiter close without an open set"},
-      {"collection type beyond a byte", {0xA2, 0x00, 0x01, 0xC0}, 0, "Collection type 0x100 does not fit one byte"},
+      {"nested delimiters", {0xA9, 0x01, 0xA9, 0x01, 0x09, 0x30, 0x81, 0x02}, 2, "nested Delimiter sets"},
+      {"delimiter open at the end", {0x09, 0x30, 0x75, 0x08, 0x95, 0x01, 0x81, 0x02, 0xA9, 0x01, 0x09, 0x31}, 8,
+       "Delimiter set never closed"},
+      {"long item", {0x05, 0x01, 0xA1, 0x01, 0xFE, 0x02, 0x10, 0xAA, 0xBB, 0xC0}, 4, "Linux refuses descriptors with long items"},
+      // Any prefix 0xF0-0xFF is a long item, whatever its type bits: 0xF0 is not a main item.
+      {"long item of main type", {0x05, 0x01, 0xA1, 0x01, 0xF0, 0x00, 0x00, 0xC0}, 4, "long item (prefix 0xF0"},
+      {"report size 257 unused", {0x05, 0x01, 0xA1, 0x01, 0x76, 0x01, 0x01, 0xC0}, 4, "Report Size 257 bits exceeds 256"},
+      {"report id 256", {0x86, 0x00, 0x01}, 0, "Report ID 256 does not fit one byte"},
+      {"usage index exceeded",
+       {0x06, 0x00, 0xFF, 0x19, 0x00, 0x2A, 0xFF, 0x2F, 0x09, 0x01, 0x75, 0x01, 0x95, 0x01, 0x81, 0x02}, 8,
+       "more than 12288 usages before one main item"},
+      {"no usage left", {0x06, 0x00, 0xFF, 0x19, 0x00, 0x2A, 0xFE, 0x2F, 0x19, 0x00, 0x29, 0x01}, 10,
+       "no usage left for this Usage Maximum"},
+      // A 4-byte range ending at 0xFFFFFFFF: Linux's unsigned loop wraps to 0 and runs on.
+      {"usage range wraps",
+       {0x1B, 0xF0, 0xFF, 0xFF, 0xFF, 0x2B, 0xFF, 0xFF, 0xFF, 0xFF, 0x75, 0x01, 0x95, 0x01, 0x81, 0x02}, 5,
+       "more than 12288 usages"},
   };
   for (const Malformed& c : cases) {
     auto d = parse_descriptor(c.bytes);
@@ -295,6 +318,341 @@ TEST(HidDescriptor, MalformedDescriptorsAreRejectedNamingTheByte) {
     EXPECT_NE(d.error().message.find(c.message), std::string::npos) << c.what << ": " << d.error().what();
     EXPECT_EQ(d.error().what().rfind("byte ", 0), 0u) << c.what;
   }
+}
+
+// ---- what Linux 6.1 accepts that this parser once refused, each with a warning ----
+
+bool has_warning(const ReportDescriptor& d, const std::string& start, const std::string& text) {
+  for (const auto& w : d.warnings)
+    if (w.rfind(start, 0) == 0 && w.find(text) != std::string::npos) return true;
+  return false;
+}
+
+std::string warnings_of(const ReportDescriptor& d) {
+  std::string s;
+  for (const auto& w : d.warnings) s += "\n  " + w;
+  return s;
+}
+
+TEST(HidDescriptorLikeLinux, ItemsBeforeTheFirstReportIdAreReportZero) {
+  // Three buttons and 5 bits of padding with no Report ID, then report 2 with X and Y.
+  const std::vector<uint8_t> bytes = {0x05, 0x01, 0x09, 0x02, 0xA1, 0x01, 0x05, 0x09, 0x19, 0x01, 0x29, 0x03, 0x15,
+                                      0x00, 0x25, 0x01, 0x75, 0x01, 0x95, 0x03, 0x81, 0x02, 0x95, 0x05, 0x81, 0x01,
+                                      0x85, 0x02, 0x05, 0x01, 0x09, 0x30, 0x09, 0x31, 0x15, 0x81, 0x25, 0x7F, 0x75,
+                                      0x08, 0x95, 0x02, 0x81, 0x06, 0xC0};
+  const ReportDescriptor d = parsed(bytes);
+  EXPECT_TRUE(d.uses_report_ids);
+  EXPECT_TRUE(d.numbered(ReportKind::input));
+  ASSERT_EQ(d.reports.size(), 2u);
+  EXPECT_EQ(d.reports[0].id, 0u);
+  EXPECT_EQ(d.reports[0].bits, 8u);
+  EXPECT_EQ(d.reports[1].id, 2u);
+  EXPECT_EQ(d.report_ids(ReportKind::input), (std::vector<uint8_t>{0, 2}));
+  // Report 0 of a numbered kind travels with a 0x00 id byte, as Linux reads it.
+  EXPECT_EQ(d.report_size(ReportKind::input, 0), 2u);
+  EXPECT_EQ(d.report_size(ReportKind::input, 2), 3u);
+  expect_field(d, usage(page::kButton, 3), 0, 2, 1, 0, 1);
+  expect_field(d, usage(page::kGenericDesktop, gd::kY), 2, 8, 8, -127, 127);
+  ASSERT_TRUE(has_warning(d, "byte 20: ", "input item with no Report ID in force (the first is at byte 26)"))
+      << warnings_of(d);
+  EXPECT_TRUE(has_warning(d, "byte 20: ", "leading 0x00 byte"));
+  const std::vector<uint8_t> buttons = {0x00, 0x05};
+  EXPECT_EQ(*report_id_of(d, buttons), 0u);
+  auto b3 = find_usage(d, ReportKind::input, usage(page::kButton, 3));
+  EXPECT_EQ(*read_element(*b3->field, b3->index, buttons, d.uses_report_ids), 1);
+  const std::vector<uint8_t> axes = {0x02, 0xFB, 0x10};
+  EXPECT_FALSE(read_element(*b3->field, b3->index, axes, d.uses_report_ids));   // report 2, not 0
+  auto x = find_usage(d, ReportKind::input, usage(page::kGenericDesktop, gd::kX));
+  EXPECT_EQ(*read_element(*x->field, x->index, axes, d.uses_report_ids), -5);
+}
+
+TEST(HidDescriptorLikeLinux, EachKindIsNumberedOnItsOwn) {
+  // Mouse axes with no Report ID, then a vendor feature report 1: Linux numbers the feature
+  // reports only, so the input reports carry no id byte although the descriptor uses ids.
+  const std::vector<uint8_t> bytes = {0x05, 0x01, 0x09, 0x02, 0xA1, 0x01, 0x09, 0x30, 0x09, 0x31, 0x15, 0x81, 0x25,
+                                      0x7F, 0x75, 0x08, 0x95, 0x02, 0x81, 0x06, 0x85, 0x01, 0x06, 0x00, 0xFF, 0x09,
+                                      0x01, 0x15, 0x00, 0x26, 0xFF, 0x00, 0x75, 0x08, 0x95, 0x01, 0xB1, 0x02, 0xC0};
+  const ReportDescriptor d = parsed(bytes);
+  EXPECT_TRUE(d.uses_report_ids);
+  EXPECT_FALSE(d.numbered(ReportKind::input));
+  EXPECT_TRUE(d.numbered(ReportKind::feature));
+  EXPECT_EQ(d.report_size(ReportKind::input, 0), 2u);
+  EXPECT_EQ(d.report_size(ReportKind::feature, 1), 2u);
+  EXPECT_TRUE(has_warning(d, "byte 18: ", "no input report has an id, so they carry no id byte")) << warnings_of(d);
+  const std::vector<uint8_t> report = {0xFB, 0x64};
+  EXPECT_EQ(*report_id_of(d, report), 0u);
+  auto y = find_usage(d, ReportKind::input, usage(page::kGenericDesktop, gd::kY));
+  ASSERT_TRUE(y);
+  EXPECT_FALSE(y->field->numbered);
+  // The caller passes the descriptor's uses_report_ids, as the drivers do: still no id byte.
+  EXPECT_EQ(*read_element(*y->field, y->index, report, d.uses_report_ids), 100);
+  auto v = find_usage(d, ReportKind::feature, usage(page::kVendorFirst, 0x01));
+  const std::vector<uint8_t> feature = {0x01, 0x7E};
+  EXPECT_EQ(*read_element(*v->field, v->index, feature, d.uses_report_ids), 0x7E);
+  std::vector<uint8_t> out(2, 0);
+  ASSERT_TRUE(write_element(*y->field, y->index, -2, out, d.uses_report_ids));
+  EXPECT_EQ(out, (std::vector<uint8_t>{0x00, 0xFE}));
+}
+
+TEST(HidDescriptorLikeLinux, APopCanFallBackToReportZero) {
+  // Push, Report ID 1, buttons; Pop restores the state without a Report ID: X is report 0.
+  const std::vector<uint8_t> bytes = {0x05, 0x01, 0x09, 0x04, 0xA1, 0x01, 0x15, 0x00, 0x25, 0x01, 0x75, 0x01, 0x95, 0x08,
+                                      0xA4, 0x85, 0x01, 0x05, 0x09, 0x19, 0x01, 0x29, 0x08, 0x81, 0x02, 0xB4, 0x05, 0x01,
+                                      0x09, 0x30, 0x26, 0xFF, 0x00, 0x75, 0x08, 0x95, 0x01, 0x81, 0x02, 0xC0};
+  const ReportDescriptor d = parsed(bytes);
+  ASSERT_EQ(d.reports.size(), 2u);
+  EXPECT_EQ(d.reports[0].id, 1u);
+  EXPECT_EQ(d.reports[1].id, 0u);
+  expect_field(d, usage(page::kGenericDesktop, gd::kX), 0, 0, 8, 0, 255);
+  EXPECT_TRUE(has_warning(d, "byte 37: ", "Linux makes it input report 0")) << warnings_of(d);
+}
+
+TEST(HidDescriptorLikeLinux, AnOpenDelimiterSetClosesAtTheMainItem) {
+  const std::vector<uint8_t> open = {0x05, 0x01, 0x09, 0x02, 0xA1, 0x01, 0xA9, 0x01, 0x09, 0x30, 0x09, 0x31,
+                                     0x15, 0x81, 0x25, 0x7F, 0x75, 0x08, 0x95, 0x02, 0x81, 0x06, 0xC0};
+  const ReportDescriptor d = parsed(open);
+  expect_field(d, usage(page::kGenericDesktop, gd::kX), 0, 0, 8, -127, 127);
+  expect_field(d, usage(page::kGenericDesktop, gd::kY), 0, 8, 8, -127, 127);
+  EXPECT_TRUE(has_warning(d, "byte 6: ", "Delimiter set still open at the Input at byte 20")) << warnings_of(d);
+  // Linux keeps the usages of the first set, all of them, and drops the later sets.
+  const std::vector<uint8_t> sets = {0x05, 0x01, 0x09, 0x02, 0xA1, 0x01, 0xA9, 0x01, 0x09, 0x30, 0x09, 0x31, 0xA9, 0x00,
+                                     0xA9, 0x01, 0x09, 0x32, 0xA9, 0x00, 0x15, 0x81, 0x25, 0x7F, 0x75, 0x08, 0x95, 0x03,
+                                     0x81, 0x06, 0xC0};
+  const ReportDescriptor s = parsed(sets);
+  ASSERT_EQ(s.fields.size(), 1u);
+  EXPECT_EQ(s.fields[0].usages, (std::vector<UsageRange>{{usage(page::kGenericDesktop, gd::kX),
+                                                          usage(page::kGenericDesktop, gd::kY)}}));
+  EXPECT_EQ(s.fields[0].usage_of_element(2), usage(page::kGenericDesktop, gd::kY));   // not Z
+  EXPECT_TRUE(s.warnings.empty()) << warnings_of(s);
+  // Delimiter (2) opens a set, as any value but 0 does there.
+  std::vector<uint8_t> two = open;
+  two[7] = 0x02;
+  EXPECT_TRUE(has_warning(parsed(two), "byte 6: ", "Delimiter value 2: opens a set"));
+}
+
+TEST(HidDescriptorLikeLinux, CollectionsNestToAnyDepth) {
+  DescriptorWriter w;
+  w.usage_page(page::kGenericDesktop).usage(gd::kMouse).collection(CollectionType::application);
+  for (int k = 0; k < 69; ++k) w.collection(CollectionType::logical);
+  w.usage(gd::kX).logical_min(-127).logical_max(127).report_size(8).report_count(1).input(flag::kDataVarAbs | flag::kRelative);
+  for (int k = 0; k < 70; ++k) w.end_collection();
+  const ReportDescriptor d = parsed(w.bytes());
+  EXPECT_EQ(d.collections.size(), 70u);
+  ASSERT_EQ(d.fields.size(), 1u);
+  int depth = 0;
+  for (int c = d.fields[0].collection; c >= 0; c = d.collections[static_cast<size_t>(c)].parent) ++depth;
+  EXPECT_EQ(depth, 70);
+  ASSERT_EQ(d.warnings.size(), 1u) << warnings_of(d);
+  EXPECT_EQ(d.warnings[0], fmt::format("byte {}: collections nested deeper than 64: accepted (Linux sets no limit)",
+                                       d.collections[64].descriptor_offset));
+}
+
+TEST(HidDescriptorLikeLinux, UsageMinimumAboveMaximumTakesLinuxsClamp) {
+  // Button page, Usage Minimum 5, Maximum 3: Linux's unsigned count wraps past its 12288
+  // usages and it takes the 12288 from the minimum: Button 5 .. Button 0x3004.
+  const std::vector<uint8_t> bytes = {0x05, 0x09, 0x09, 0x01, 0xA1, 0x01, 0x19, 0x05, 0x29, 0x03, 0x15,
+                                      0x00, 0x25, 0x01, 0x75, 0x01, 0x95, 0x03, 0x81, 0x02, 0xC0};
+  const ReportDescriptor d = parsed(bytes);
+  ASSERT_EQ(d.fields.size(), 1u);
+  EXPECT_EQ(d.fields[0].usages, (std::vector<UsageRange>{{usage(page::kButton, 5), usage(page::kButton, 0x3004)}}));
+  expect_field(d, usage(page::kButton, 7), 0, 2, 1, 0, 1);
+  ASSERT_EQ(d.warnings.size(), 1u) << warnings_of(d);
+  EXPECT_EQ(d.warnings[0],
+            "byte 8: Usage Minimum 0x5 (byte 6) above Usage Maximum 0x3: Linux takes the 12288 usages from the minimum up");
+  // After one Usage the wrapped count lands below the limit: no usage from the range.
+  const std::vector<uint8_t> after = {0x05, 0x09, 0x09, 0x01, 0xA1, 0x01, 0x09, 0x01, 0x19, 0x05, 0x29, 0x04,
+                                      0x15, 0x00, 0x25, 0x01, 0x75, 0x01, 0x95, 0x03, 0x81, 0x02, 0xC0};
+  const ReportDescriptor a = parsed(after);
+  ASSERT_EQ(a.fields.size(), 1u);
+  EXPECT_EQ(a.fields[0].usages, (std::vector<UsageRange>{{usage(page::kButton, 1), usage(page::kButton, 1)}}));
+  EXPECT_TRUE(has_warning(a, "byte 10: ", "above Usage Maximum 0x4: no usages")) << warnings_of(a);
+}
+
+TEST(HidDescriptorLikeLinux, AUsageRangeIsCutAtTheUsagesOfOneMainItem) {
+  // 0..0xFFFF on a vendor page (as an ITE keyboard writes it): Linux keeps 0..0x2FFF.
+  const std::vector<uint8_t> bytes = {0x06, 0x00, 0xFF, 0x09, 0x01, 0xA1, 0x01, 0x19, 0x00, 0x2A, 0xFF, 0xFF,
+                                      0x15, 0x00, 0x26, 0xFF, 0x00, 0x75, 0x08, 0x95, 0x04, 0x81, 0x00, 0xC0};
+  const ReportDescriptor d = parsed(bytes);
+  ASSERT_EQ(d.fields.size(), 1u);
+  EXPECT_EQ(d.fields[0].usages, (std::vector<UsageRange>{{usage(0xFF00, 0), usage(0xFF00, 0x2FFF)}}));
+  EXPECT_EQ(d.fields[0].usage_of_array_value(255), usage(0xFF00, 0xFF));   // logical 0..255 indexes the first 256
+  EXPECT_TRUE(has_warning(d, "byte 9: ", "usage range 0x0..0xFFFF passes the 12288 usages of one main item: cut to "
+                                         "0x0..0x2FFF"))
+      << warnings_of(d);
+}
+
+TEST(HidDescriptorLikeLinux, AHalfUsageRange) {
+  // Usage Minimum alone: ignored, the Input is padding.
+  const std::vector<uint8_t> min_only = {0x05, 0x09, 0x09, 0x01, 0xA1, 0x01, 0x19, 0x01, 0x15, 0x00,
+                                         0x25, 0x01, 0x75, 0x01, 0x95, 0x03, 0x81, 0x02, 0xC0};
+  const ReportDescriptor m = parsed(min_only);
+  ASSERT_EQ(m.fields.size(), 1u);
+  EXPECT_TRUE(m.fields[0].usages.empty());
+  EXPECT_EQ(m.report_size(ReportKind::input, 0), 1u);
+  ASSERT_EQ(m.warnings.size(), 1u);
+  EXPECT_EQ(m.warnings[0], "byte 6: Usage Minimum without a Usage Maximum before the Input at byte 16: ignored, as Linux does");
+  // Usage Maximum alone: the range starts at 0 (Button 0 .. 3).
+  const std::vector<uint8_t> max_only = {0x05, 0x09, 0x09, 0x01, 0xA1, 0x01, 0x29, 0x03, 0x15, 0x00,
+                                         0x25, 0x01, 0x75, 0x01, 0x95, 0x04, 0x81, 0x02, 0xC0};
+  const ReportDescriptor x = parsed(max_only);
+  ASSERT_EQ(x.fields.size(), 1u);
+  EXPECT_EQ(x.fields[0].usages, (std::vector<UsageRange>{{usage(page::kButton, 0), usage(page::kButton, 3)}}));
+  EXPECT_TRUE(has_warning(x, "byte 6: ", "Usage Maximum without a Usage Minimum: the range starts at 0"));
+  // A Usage Page between Minimum and Maximum: the range takes the page in force at the Maximum.
+  const std::vector<uint8_t> between = {0x05, 0x09, 0x19, 0x01, 0x05, 0x01, 0x29, 0x03, 0x15, 0x81,
+                                        0x25, 0x7F, 0x75, 0x08, 0x95, 0x03, 0x81, 0x02};
+  const ReportDescriptor b = parsed(between);
+  ASSERT_EQ(b.fields.size(), 1u);
+  EXPECT_EQ(b.fields[0].usages, (std::vector<UsageRange>{{usage(page::kGenericDesktop, 1), usage(page::kGenericDesktop, 3)}}));
+  EXPECT_TRUE(b.warnings.empty()) << warnings_of(b);
+}
+
+TEST(HidDescriptorLikeLinux, DataWiderThanItsFieldIsCutAsLinuxCutsIt) {
+  // A 4-byte Usage Page 0x00010001, a Collection with 2-byte data 0x0101.
+  const std::vector<uint8_t> bytes = {0x07, 0x01, 0x00, 0x01, 0x00, 0x09, 0x02, 0xA2, 0x01, 0x01, 0x09, 0x30, 0x09,
+                                      0x31, 0x15, 0x81, 0x25, 0x7F, 0x75, 0x08, 0x95, 0x02, 0x81, 0x06, 0xC0};
+  const ReportDescriptor d = parsed(bytes);
+  ASSERT_EQ(d.collections.size(), 1u);
+  EXPECT_EQ(d.collections[0].type, CollectionType::application);
+  EXPECT_EQ(d.collections[0].usage, usage(page::kGenericDesktop, gd::kMouse));
+  expect_field(d, usage(page::kGenericDesktop, gd::kY), 0, 8, 8, -127, 127);
+  ASSERT_EQ(d.warnings.size(), 2u) << warnings_of(d);
+  EXPECT_EQ(d.warnings[0], "byte 0: Usage Page 0x10001 is wider than 16 bits: usages take its low 16 bits, as in Linux");
+  EXPECT_EQ(d.warnings[1], "byte 7: Collection data 0x101 is wider than a byte: its type is the low byte 0x01, as in Linux");
+}
+
+TEST(HidDescriptorLikeLinux, AMaximumIsReadByTheMinimumInForce) {
+  // Logical Maximum 0xFF while the minimum is 0 reads 255; a later Minimum of -127 does not
+  // change it (Linux reads each item once): -127..255.
+  const ReportDescriptor d =
+      parsed(std::vector<uint8_t>{0x09, 0x30, 0x25, 0xFF, 0x15, 0x81, 0x75, 0x08, 0x95, 0x01, 0x81, 0x02});
+  EXPECT_EQ(d.fields[0].logical_min, -127);
+  EXPECT_EQ(d.fields[0].logical_max, 255);
+  // 0..0xFFFFFFFF: unsigned, beyond int32: saturated (Linux's s32 shows -1).
+  const ReportDescriptor u = parsed(std::vector<uint8_t>{0x09, 0x30, 0x15, 0x00, 0x27, 0xFF, 0xFF, 0xFF, 0xFF, 0x35,
+                                                         0x00, 0x47, 0xFF, 0xFF, 0xFF, 0xFF, 0x75, 0x20, 0x95, 0x01,
+                                                         0x81, 0x02});
+  EXPECT_EQ(u.fields[0].logical_min, 0);
+  EXPECT_EQ(u.fields[0].logical_max, INT32_MAX);
+  EXPECT_EQ(u.fields[0].physical_max, INT32_MAX);
+  EXPECT_FALSE(u.fields[0].is_signed());
+}
+
+TEST(HidDescriptorLikeLinux, UnitExponentsAsLinuxReadsThem) {
+  auto exponent = [](std::vector<uint8_t> item) {
+    std::vector<uint8_t> bytes = {0x09, 0x30};
+    bytes.insert(bytes.end(), item.begin(), item.end());
+    for (uint8_t b : {0x75, 0x08, 0x95, 0x01, 0x81, 0x02}) bytes.push_back(b);
+    return parsed(bytes).fields.at(0).unit_exponent;
+  };
+  EXPECT_EQ(exponent({0x55, 0x0E}), -2);          // the spec's nibble
+  EXPECT_EQ(exponent({0x55, 0x07}), 7);
+  EXPECT_EQ(exponent({0x55, 0xFE}), -2);          // a whole signed byte
+  EXPECT_EQ(exponent({0x56, 0x10, 0x00}), 16);    // neither: as written
+  EXPECT_EQ(exponent({0x57, 0x00, 0x01, 0x00, 0x00}), 256);
+}
+
+TEST(HidDescriptorLikeLinux, AReportHasTheTransportsLimit) {
+  // Report 1: 4095 bytes of data, then 4096.
+  auto descriptor = [](uint16_t count) {
+    return std::vector<uint8_t>{0x06, 0x00, 0xFF, 0x09, 0x01, 0xA1, 0x01, 0x85, 0x01, 0x09, 0x01, 0x15,
+                                0x00, 0x26, 0xFF, 0x00, 0x75, 0x08, 0x96, static_cast<uint8_t>(count),
+                                static_cast<uint8_t>(count >> 8), 0x81, 0x02, 0xC0};
+  };
+  const ParseOptions uhid{kUhidMaxReportBuffer};
+  auto most = parse_descriptor(descriptor(4095), uhid);
+  ASSERT_TRUE(most) << most.error().what();
+  EXPECT_EQ(most->report_size(ReportKind::input, 1), 4096u);
+  auto over = parse_descriptor(descriptor(4096), uhid);
+  ASSERT_FALSE(over);
+  EXPECT_EQ(over.error().what(), "byte 21: input report 1 grows past 4096 bytes (4096 bytes of data and the id byte)");
+  // USB, I2C and Bluetooth take 16384.
+  EXPECT_TRUE(parse_descriptor(descriptor(4096)));
+}
+
+TEST(HidDescriptorLikeLinux, ItemsWithoutDataMakeAReportButNoField) {
+  // Report Size 0 with a usage: Linux lists a field of no bits; it carries nothing, so we
+  // list none, but the report is there.
+  const ReportDescriptor d =
+      parsed(std::vector<uint8_t>{0x05, 0x01, 0x09, 0x02, 0xA1, 0x01, 0x09, 0x30, 0x75, 0x00, 0x95, 0x01, 0x81, 0x02, 0xC0});
+  EXPECT_TRUE(d.fields.empty());
+  ASSERT_EQ(d.reports.size(), 1u);
+  EXPECT_EQ(d.reports[0].bits, 0u);
+  EXPECT_EQ(d.report_size(ReportKind::input, 0), 0u);
+}
+
+TEST(HidDescriptorLikeLinux, FieldsBeyondLinuxs256AreKeptWithAWarning) {
+  DescriptorWriter w;
+  w.usage_page(page::kGenericDesktop).usage(gd::kJoystick).collection(CollectionType::application);
+  w.logical_min(0).logical_max(1).report_size(1).report_count(1);
+  for (int k = 0; k < 257; ++k) w.usage(gd::kX).input(flag::kDataVarAbs);
+  w.end_collection();
+  const ReportDescriptor d = parsed(w.bytes());
+  EXPECT_EQ(d.fields.size(), 257u);
+  EXPECT_EQ(d.fields.back().bit_offset, 256u);
+  ASSERT_EQ(d.warnings.size(), 1u) << warnings_of(d);
+  EXPECT_EQ(d.warnings[0], fmt::format("byte {}: input report 0 has more than 256 fields with usages: Linux drops this "
+                                       "one and those after it (hidraw still carries their bits)",
+                                       d.fields.back().descriptor_offset));
+}
+
+TEST(HidDescriptorLikeLinux, PushesNestFourDeepAndMayStayOpen) {
+  std::vector<uint8_t> bytes = {0x05, 0x01, 0xA4, 0xA4, 0xA4, 0xA4, 0x09, 0x30, 0x75, 0x08, 0x95, 0x01, 0x81, 0x02};
+  EXPECT_TRUE(parse_descriptor(bytes));
+  bytes.insert(bytes.begin() + 2, 0xA4);
+  auto five = parse_descriptor(bytes);
+  ASSERT_FALSE(five);
+  EXPECT_EQ(five.error().what(), "byte 6: Push nested deeper than 4 (Linux's global stack)");
+}
+
+// ---- the corpus, against the verdicts its files record for Linux ----
+
+struct CorpusFile {
+  std::string name;
+  std::vector<uint8_t> bytes;
+  std::string kernel;   // "accept" or "refuse ..."
+};
+
+std::vector<CorpusFile> corpus() {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(__FILE__).parent_path().parent_path() / "data" / "hid-descriptors";
+  std::vector<CorpusFile> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() != ".hex") continue;
+    CorpusFile c;
+    c.name = e.path().filename().string();
+    std::ifstream in(e.path());
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.rfind("# kernel: ", 0) == 0) c.kernel = line.substr(10);
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream words(line);
+      std::string w;
+      while (words >> w) c.bytes.push_back(static_cast<uint8_t>(std::stoul(w, nullptr, 16)));
+    }
+    out.push_back(std::move(c));
+  }
+  std::sort(out.begin(), out.end(), [](const CorpusFile& a, const CorpusFile& b) { return a.name < b.name; });
+  return out;
+}
+
+TEST(HidDescriptorCorpus, EveryFileGetsTheVerdictLinuxGaveIt) {
+  const auto files = corpus();
+  ASSERT_GE(files.size(), 70u);
+  size_t accepted = 0;
+  for (const CorpusFile& c : files) {
+    ASSERT_FALSE(c.bytes.empty()) << c.name;
+    ASSERT_TRUE(c.kernel == "accept" || c.kernel.rfind("refuse", 0) == 0) << c.name << ": '# kernel: " << c.kernel << "'";
+    // The verdicts are uhid's (the oracle test creates the devices there).
+    auto d = parse_descriptor(c.bytes, ParseOptions{kUhidMaxReportBuffer});
+    if (c.kernel == "accept") {
+      EXPECT_TRUE(d) << c.name << ": " << d.error().what();
+      accepted += d.has_value();
+    } else {
+      EXPECT_FALSE(d) << c.name << ": accepted, Linux: " << c.kernel;
+    }
+  }
+  EXPECT_GE(accepted, 40u);
 }
 
 TEST(HidDescriptor, ReservedItemsAreIgnoredWithAWarningAsLinuxDoes) {

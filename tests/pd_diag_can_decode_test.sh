@@ -24,4 +24,13 @@ if "$diag" can decode < "$out/mixed.log" > "$out/mixed.txt" 2> "$out/mixed.err";
 fi
 grep -q "line 2:" "$out/mixed.err" || { echo "bad line not named"; cat "$out/mixed.err"; exit 1; }
 [[ $(wc -l < "$out/mixed.txt") -eq 2 ]] || { echo "good lines lost"; exit 1; }
+# What can-utils writes besides classic frames: CAN FD lines are read and said to be no puck
+# traffic, candump -d's DROPCOUNT and '#' lines pass through, and none of it is an error.
+printf '%s\n' "DROPCOUNT: dropped 3 CAN frames on 'can0' socket (total drops 3)" '(0.000001) can0 123##1AABB' \
+  '# a note' '(0.000002) can0 003#850002000000' > "$out/canutils.log"
+"$diag" can decode < "$out/canutils.log" > "$out/canutils.txt" 2> "$out/canutils.err" || { echo "can-utils lines refused"; cat "$out/canutils.err"; exit 1; }
+grep -qx "DROPCOUNT: dropped 3 CAN frames on 'can0' socket (total drops 3)" "$out/canutils.txt" || { echo "DROPCOUNT not passed through"; exit 1; }
+grep -q "123  CAN FD frame, 2 bytes, bit-rate switch: not puck traffic" "$out/canutils.txt" || { echo "CAN FD line not shown"; cat "$out/canutils.txt"; exit 1; }
+grep -qx "# a note" "$out/canutils.txt" || { echo "comment not passed through"; exit 1; }
+"$diag" can decode --json < "$out/canutils.log" 2>/dev/null | grep -q '"kind":"canfd"' || { echo "json: no canfd"; exit 1; }
 echo "pd-diag can decode: $lines lines decoded"

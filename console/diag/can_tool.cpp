@@ -5,6 +5,7 @@
 #include <variant>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "console/common/cli.h"
 #include "console/diag/diag_bus.h"
@@ -23,25 +24,15 @@ int usage_error(const std::string& what) {
   return 2;
 }
 
-std::string json_escape(std::string_view s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
-  }
-  return out;
-}
-
 int can_decode(bool json) {
   std::string line;
-  uint64_t number = 0, bad = 0, fd = 0, comments = 0;
+  uint64_t number = 0, bad = 0, fd = 0;
   while (std::getline(std::cin, line)) {
     ++number;
     if (line.empty()) continue;
     // candump's own notes (DROPCOUNT) and comments go through as they are.
     if (auto c = fw::candump_comment(line)) {
-      ++comments;
-      if (json) fmt::print("{{\"comment\":\"{}\"}}\n", json_escape(*c));
+      if (json) fmt::print("{}\n", nlohmann::json{{"comment", std::string(*c)}}.dump());
       else fmt::print("{}\n", *c);
       continue;
     }

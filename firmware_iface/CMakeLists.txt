@@ -9,6 +9,8 @@ add_library(pd_firmware_iface STATIC
   candump.cpp
   can_error.cpp
   safety_pendant.cpp
-  puck_traffic.cpp)
+  puck_traffic.cpp
+  segway_rmp.cpp
+  rmp_traffic.cpp)
 target_include_directories(pd_firmware_iface PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pd_firmware_iface PUBLIC fmt::fmt)

@@ -11,7 +11,8 @@ endfunction()
 set(PD_TEST_LIBS pd_firmware_iface)
 pd_test(firmware_iface_test unit/puck_protocol_test.cpp unit/phantom_hid_report_test.cpp unit/candump_test.cpp
   unit/puck_traffic_test.cpp unit/safety_pendant_test.cpp unit/can_error_test.cpp
-  unit/hid_descriptor_test.cpp unit/hid_recording_test.cpp unit/udev_rules_test.cpp)
+  unit/hid_descriptor_test.cpp unit/hid_recording_test.cpp unit/udev_rules_test.cpp
+  unit/segway_rmp_test.cpp unit/rmp_traffic_test.cpp)
 target_compile_definitions(firmware_iface_test PRIVATE PD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 set(PD_TEST_LIBS pd_geometry pd_teleop pd_link)

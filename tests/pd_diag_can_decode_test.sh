@@ -32,5 +32,9 @@ printf '%s\n' "DROPCOUNT: dropped 3 CAN frames on 'can0' socket (total drops 3)"
 grep -qx "DROPCOUNT: dropped 3 CAN frames on 'can0' socket (total drops 3)" "$out/canutils.txt" || { echo "DROPCOUNT not passed through"; exit 1; }
 grep -q "123  CAN FD frame, 2 bytes, bit-rate switch: not puck traffic" "$out/canutils.txt" || { echo "CAN FD line not shown"; cat "$out/canutils.txt"; exit 1; }
 grep -qx "# a note" "$out/canutils.txt" || { echo "comment not passed through"; exit 1; }
-"$diag" can decode --json < "$out/canutils.log" 2>/dev/null | grep -q '"kind":"canfd"' || { echo "json: no canfd"; exit 1; }
+"$diag" can decode --json < "$out/canutils.log" > "$out/canutils.json" 2>/dev/null
+grep -q '"kind":"canfd"' "$out/canutils.json" || { echo "json: no canfd"; exit 1; }
+# Not a log at all: stopped at once with the line named, not read until memory runs out.
+if timeout 20 "$diag" can decode < /dev/zero > /dev/null 2> "$out/zero.err"; then echo "/dev/zero accepted"; exit 1; fi
+grep -q "line 1: longer than 1024 characters: the input is not a candump log" "$out/zero.err" || { echo "/dev/zero: $(cat "$out/zero.err")"; exit 1; }
 echo "pd-diag can decode: $lines lines decoded"

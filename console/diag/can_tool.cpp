@@ -24,11 +24,25 @@ int usage_error(const std::string& what) {
   return 2;
 }
 
+// The longest line a candump log can hold (a CAN FD frame with a long interface name and
+// candump -x's suffix is under 200 characters): past it, the input is not a log at all (a
+// binary file, /dev/zero), and reading on would only grow the line.
+constexpr size_t kMaxCandumpLine = 1024;
+
 int can_decode(bool json) {
   std::string line;
   uint64_t number = 0, bad = 0, fd = 0;
-  while (std::getline(std::cin, line)) {
+  for (;;) {
+    line.clear();
+    int c;
+    while ((c = std::cin.get()) != EOF && c != '\n' && line.size() <= kMaxCandumpLine) line.push_back(static_cast<char>(c));
+    if (c == EOF && line.empty()) break;
     ++number;
+    if (line.size() > kMaxCandumpLine) {
+      fmt::print(stderr, "pd-diag: line {}: longer than {} characters: the input is not a candump log; stopped\n",
+                 number, kMaxCandumpLine);
+      return 1;
+    }
     if (line.empty()) continue;
     // candump's own notes (DROPCOUNT) and comments go through as they are.
     if (auto c = fw::candump_comment(line)) {

@@ -1,11 +1,11 @@
 # The programs, and the simulation that pd-sim runs (a library, so tests can drive it).
-add_library(pd_cli STATIC common/cli.cpp)
+add_library(pd_cli STATIC common/cli.cpp common/program.cpp)
 target_link_libraries(pd_cli PUBLIC fmt::fmt)
 target_include_directories(pd_cli PUBLIC ${PROJECT_SOURCE_DIR})
 
 # The operator's master configuration (per-device axis mapping of 6-DOF controllers).
 add_library(pd_master_config STATIC common/master_config.cpp)
-target_link_libraries(pd_master_config PUBLIC pd_drivers fmt::fmt PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(pd_master_config PUBLIC pd_drivers fmt::fmt PRIVATE nlohmann_json::nlohmann_json pd_io)
 target_include_directories(pd_master_config PUBLIC ${PROJECT_SOURCE_DIR})
 
 # The operator's display: the window (GLFW, EGL), the late latch, the HUD (Dear ImGui), the
@@ -46,7 +46,8 @@ add_library(pd_sim STATIC
   sim/statistics.cpp
   sim/rig_config.cpp
   sim/alignment_targets.cpp)
-target_link_libraries(pd_sim PUBLIC pd_site pd_remote_model pd_mocks pd_render pd_recon pd_carve_follower pd_cli pd_display nlohmann_json::nlohmann_json)
+target_link_libraries(pd_sim PUBLIC pd_site pd_remote_model pd_mocks pd_render pd_recon pd_carve_follower pd_cli pd_display nlohmann_json::nlohmann_json
+  PRIVATE pd_io)
 target_include_directories(pd_sim PUBLIC ${PROJECT_SOURCE_DIR})
 
 add_executable(pd-sim sim/pd_sim_main.cpp)
@@ -59,7 +60,7 @@ target_link_libraries(pd-mockd PRIVATE pd_cli pd_linux_backends pd_mocks)
 # pd-diag: the same tools on the real bus (SocketCAN) and on the simulated WAM.
 add_executable(pd-diag diag/pd_diag_main.cpp diag/diag_bus.cpp diag/can_tool.cpp diag/wam_tool.cpp
   diag/hid_tool.cpp diag/diag_hid.cpp diag/camera_tool.cpp diag/keygen_tool.cpp)
-target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks pd_master_config pd_sim pd_calib pd_link_net)
+target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks pd_master_config pd_sim pd_calib pd_link_net pd_io)
 
 # The two sites as two programs over the network link (ZeroMQ, CURVE).
 add_library(pd_link_flags STATIC common/link_flags.cpp)

@@ -7,6 +7,11 @@ add_library(pd_geometry STATIC
 target_link_libraries(pd_geometry PUBLIC Eigen3::Eigen)
 target_include_directories(pd_geometry PUBLIC ${PROJECT_SOURCE_DIR})
 
+# Reading the files people name on the command line, bounded, each mistake a clear error.
+add_library(pd_io STATIC io/bounded_file.cpp)
+target_link_libraries(pd_io PUBLIC fmt::fmt)
+target_include_directories(pd_io PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_library(pd_teleop STATIC
   teleop/teleop_mapping.cpp
   teleop/pose_limiter.cpp)

@@ -223,3 +223,69 @@ add_test(NAME pd_console_cli_help COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FI
   -DARGS=--help -DEXPECT_RC=0 -DEXPECT_STDOUT=--server-key -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 add_test(NAME pd_diag_keygen_needs_a_base COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
   -DARGS=keygen -DEXPECT_RC=2 -DEXPECT_TEXT=BASE -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+
+# Issue 29: the files people name and the output the programs write, where a mistake or a full
+# disk ended a program with an uncaught exception (exit 134); each is now one clear line and
+# exit status 2 (a flag's value) or 1 (a runtime failure), or counted and reported.
+set(PD_TEST_LIBS pd_io pd_cli pd_link_flags pd_master_config pd_sim pd_display)
+pd_test(input_files_and_output_test unit/input_files_and_output_test.cpp)
+# pd_expect_exit(NAME PROGRAM RC TEXT ARGS...): expect_exit.cmake's check, one line naming TEXT.
+function(pd_expect_exit name program rc text)
+  list(JOIN ARGN "\\;" args)
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:${program}> -DARGS=${args} -DEXPECT_RC=${rc}
+    -DEXPECT_TEXT=${text} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  # The old behaviour of some cases was an endless read: fail them in a minute, not ctest's default.
+  set_tests_properties(${name} PROPERTIES TIMEOUT 60)
+endfunction()
+# pd_expect_help(NAME TEXT ARGS...): pd-diag ARGS exits 0 with TEXT on stdout.
+function(pd_expect_help name text)
+  list(JOIN ARGN "\\;" args)
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag> -DARGS=${args} -DEXPECT_RC=0
+    -DEXPECT_STDOUT=${text} -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  set_tests_properties(${name} PROPERTIES TIMEOUT 60)
+endfunction()
+# A folder where a file belongs (this source folder serves), and files with no end.
+pd_expect_exit(pd_sim_cli_config_is_a_folder pd-sim 2 "is a folder, not a rig configuration"
+  --config ${CMAKE_CURRENT_SOURCE_DIR})
+pd_expect_exit(pd_remote_cli_config_is_a_folder pd-remote 2 "is a folder, not a rig configuration"
+  --config ${CMAKE_CURRENT_SOURCE_DIR})
+pd_expect_exit(pd_console_cli_config_is_a_folder pd-console 2 "is a folder, not a rig configuration"
+  --config ${CMAKE_CURRENT_SOURCE_DIR})
+pd_expect_exit(pd_sim_cli_config_endless pd-sim 2 "/dev/zero: larger than 1 MiB" --config /dev/zero)
+pd_expect_exit(pd_diag_hid_descriptor_file_is_a_folder pd-diag 1 "is a folder, not a report descriptor"
+  hid descriptor --file ${CMAKE_CURRENT_SOURCE_DIR})
+pd_expect_exit(pd_diag_hid_descriptor_file_endless pd-diag 1 "/dev/zero: larger than 1 MiB: too large for a report descriptor"
+  hid descriptor --file /dev/zero)
+pd_expect_exit(pd_diag_hid_descriptor_file_too_large pd-diag 1 "not a report descriptor (the kernel takes at most 4096)"
+  hid descriptor --file ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
+pd_expect_exit(pd_diag_hid_replay_endless pd-diag 1 "/dev/zero: not a pd-diag hid recording" hid replay /dev/zero)
+pd_expect_exit(pd_diag_hid_replay_a_folder pd-diag 1 "is a folder, not a pd-diag hid recording"
+  hid replay ${CMAKE_CURRENT_SOURCE_DIR})
+pd_expect_exit(pd_diag_hid_dump_missing_master_config pd-diag 1 "/nonexistent/master.json: cannot read: No such file"
+  hid dump --backend sim 046d:c626 --master --master-config /nonexistent/master.json --count 1)
+# Endpoints: a port out of 1-65535 (ZeroMQ would take it modulo 65536) or no endpoint at all.
+pd_expect_exit(pd_remote_cli_listen_port_out_of_range pd-remote 2 "--listen: 'tcp://127.0.0.1:99999': the port '99999'"
+  --listen tcp://127.0.0.1:99999)
+pd_expect_exit(pd_remote_cli_listen_malformed pd-remote 2 "--listen: '127.0.0.1:5570' is not an endpoint"
+  --listen 127.0.0.1:5570)
+pd_expect_exit(pd_console_cli_connect_port_out_of_range pd-console 2 "--connect: 'tcp://robot.local:0': the port '0'"
+  --connect tcp://robot.local:0)
+pd_expect_exit(pd_console_cli_connect_without_port pd-console 2 "--connect: 'tcp://robot.local': no port"
+  --connect tcp://robot.local)
+# pd-diag: every tool answers --help with its own usage; camera alone lists its six commands.
+pd_expect_help(pd_diag_keygen_help "keygen BASE" keygen --help)
+pd_expect_help(pd_diag_can_help "can send" can --help)
+pd_expect_help(pd_diag_wam_help "wam probe" wam --help)
+pd_expect_help(pd_diag_hid_help "hid replay FILE" hid --help)
+pd_expect_help(pd_diag_camera_help "camera udev-rule" camera --help)
+pd_expect_help(pd_diag_can_decode_help "can decode [--json]" can decode --help)
+pd_expect_exit(pd_diag_camera_lists_its_six_commands pd-diag 2
+  "needs a command: list, info, grab, calibrate, handeye or udev-rule" camera)
+# The cases that need keys, files or a run of pd-remote (tests/pd_cli_inputs_test.sh).
+foreach(case keygen_makes_its_folder keygen_refuses_a_base_without_a_name public_key_given_as_secret_key
+        key_files_that_are_folders_or_endless map_folder_checked_at_the_start trace_that_cannot_be_written
+        hid_outputs_and_configs_that_are_folders every_diag_command_answers_help)
+  add_test(NAME pd_cli_${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_cli_inputs_test.sh ${case}
+    $<TARGET_FILE:pd-diag> $<TARGET_FILE:pd-remote> $<TARGET_FILE:pd-console>)
+  set_tests_properties(pd_cli_${case} PROPERTIES TIMEOUT 120)
+endforeach()

@@ -4,10 +4,45 @@
 
 namespace pd::console {
 
+std::expected<void, std::string> check_endpoint(const std::string& endpoint, bool listen) {
+  if (endpoint.starts_with("ipc://")) {
+    if (endpoint.size() == 6) return std::unexpected(std::string("ipc:// needs a path, e.g. ipc:///run/pd/link"));
+    return {};
+  }
+  const std::string example = listen ? "tcp://*:5570" : "tcp://robot.local:5570";
+  if (!endpoint.starts_with("tcp://"))
+    return std::unexpected(fmt::format("'{}' is not an endpoint: expected tcp://HOST:PORT, e.g. {}", endpoint, example));
+  const std::string address = endpoint.substr(6);
+  // The port follows the last ':' (after the ']' of an IPv6 address in brackets).
+  const auto bracket = address.rfind(']');
+  const auto colon = address.rfind(':');
+  if (colon == std::string::npos || (bracket != std::string::npos && colon < bracket))
+    return std::unexpected(fmt::format("'{}': no port: expected tcp://HOST:PORT, e.g. {}", endpoint, example));
+  const std::string host = address.substr(0, colon), port = address.substr(colon + 1);
+  if (host.empty() || host.find_first_of(" \t/") != std::string::npos)
+    return std::unexpected(fmt::format("'{}': expected a host name or address before the port, e.g. {}", endpoint,
+                                       example));
+  if (!listen && host == "*")
+    return std::unexpected(fmt::format("'{}': * listens on every interface; connect to the remote's host, e.g. {}",
+                                       endpoint, example));
+  // ZeroMQ takes the port modulo 65536 (99999 listens on 34463): refuse what is not a port.
+  if (listen && port == "*") return {};   // any free port: pd-remote says which it got
+  auto n = cli::parse_int(port, 1, 65535);
+  if (!n)
+    return std::unexpected(fmt::format("'{}': the port '{}' is not one of 1-65535{}", endpoint, port,
+                                       listen ? " (or * for any free port)" : ""));
+  return {};
+}
+
 std::vector<cli::Flag> link_flags(LinkFlags& f, link::LinkRole role) {
   std::vector<cli::Flag> flags;
   if (role == link::LinkRole::Remote) {
-    flags.push_back(cli::text_flag("listen", "where to accept the console, e.g. tcp://*:5570 (default)", f.endpoint));
+    flags.push_back({"listen", true, "where to accept the console, e.g. tcp://*:5570 (default)",
+                     [&f](const std::string& v) -> std::expected<void, std::string> {
+                       if (auto r = check_endpoint(v, true); !r) return r;
+                       f.endpoint = v;
+                       return {};
+                     }});
     flags.push_back(cli::text_flag("key", "this site's key pair, FILE.key (pd-diag keygen)", f.key_file));
     flags.push_back({"allow", true, "an operator's .pub, or a file of operator keys (repeatable)",
                      [&f](const std::string& v) -> std::expected<void, std::string> {
@@ -16,7 +51,12 @@ std::vector<cli::Flag> link_flags(LinkFlags& f, link::LinkRole role) {
                        return {};
                      }});
   } else {
-    flags.push_back(cli::text_flag("connect", "the remote site, e.g. tcp://robot.local:5570 (default tcp://127.0.0.1:5570)", f.endpoint));
+    flags.push_back({"connect", true, "the remote site, e.g. tcp://robot.local:5570 (default tcp://127.0.0.1:5570)",
+                     [&f](const std::string& v) -> std::expected<void, std::string> {
+                       if (auto r = check_endpoint(v, false); !r) return r;
+                       f.endpoint = v;
+                       return {};
+                     }});
     flags.push_back(cli::text_flag("key", "this console's key pair, FILE.key (pd-diag keygen)", f.key_file));
     flags.push_back(cli::text_flag("server-key", "the remote site's public key, FILE.pub", f.server_key_file));
   }

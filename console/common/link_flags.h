@@ -18,6 +18,9 @@ struct LinkFlags {
   double add_delay_s = 0, jitter_s = 0, loss = 0;
 };
 
+// A --listen (`listen`) or --connect endpoint: tcp://HOST:PORT with PORT in 1-65535 (--listen
+// also takes tcp://HOST:* for any free port) or ipc://PATH. The error says what is wrong.
+std::expected<void, std::string> check_endpoint(const std::string& endpoint, bool listen);
 // `role` decides which key flags there are.
 std::vector<cli::Flag> link_flags(LinkFlags& f, link::LinkRole role);
 // Reads the key files; errors name the flag and the file.

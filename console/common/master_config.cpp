@@ -1,11 +1,11 @@
 #include "console/common/master_config.h"
 
 #include <array>
-#include <fstream>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+
+#include "core/io/bounded_file.h"
 
 namespace pd::console {
 namespace {
@@ -106,11 +106,10 @@ std::expected<drivers::Hid6DofConfig, std::string> master_config_from_json(const
 
 std::expected<drivers::Hid6DofConfig, std::string> load_master_config(const std::string& path, uint16_t vendor_id,
                                                                        uint16_t product_id) {
-  std::ifstream in(path);
-  if (!in) return std::unexpected(fmt::format("{}: cannot read", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return master_config_from_json(ss.str(), path, vendor_id, product_id);
+  // A mapping for a few devices is a few KiB of JSON.
+  auto text = io::read_bounded_file(path, size_t{1} << 20, "a master configuration (JSON)");
+  if (!text) return std::unexpected(text.error());
+  return master_config_from_json(*text, path, vendor_id, product_id);
 }
 
 }  // namespace pd::console

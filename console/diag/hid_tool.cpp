@@ -2,6 +2,7 @@
 // device's reports decoded through its own descriptor, record them and replay a recording.
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "console/common/master_config.h"
 #include "console/diag/diag_hid.h"
 #include "console/diag/diag_tools.h"
+#include "core/io/bounded_file.h"
 #include "drivers/hid/hid_connection.h"
 #include "drivers/hid/uhid_replay.h"
 #include "drivers/hid6dof/hid6dof_driver.h"
@@ -227,8 +229,10 @@ void print_descriptor(std::span<const uint8_t> bytes, const hid::ReportDescripto
           f.logical_min, f.logical_max, f.physical_min, f.physical_max, quoted(hid::unit_name(f.unit)), f.unit_exponent,
           flags_text(f.flags));
     }
-    fmt::print("{{\"size\":{},\"report_ids\":{},\"items\":[{}],\"fields\":[{}]}}\n", bytes.size(), d.uses_report_ids,
-               items, fields);
+    std::string warnings;
+    for (const auto& w : d.warnings) warnings += (warnings.empty() ? "" : ",") + quoted(w);
+    fmt::print("{{\"size\":{},\"report_ids\":{},\"items\":[{}],\"fields\":[{}],\"warnings\":[{}]}}\n", bytes.size(),
+               d.uses_report_ids, items, fields, warnings);
     return;
   }
   uint16_t page = 0;
@@ -254,21 +258,57 @@ void print_descriptor(std::span<const uint8_t> bytes, const hid::ReportDescripto
     if (f.unit) fmt::print(" unit {} e{}", hid::unit_name(f.unit), f.unit_exponent);
     fmt::print("  {}\n", us.empty() ? "(padding)" : us);
   }
+  // What the parser read as Linux reads it, or ignored: the device works, but its descriptor
+  // says something other than it seems to.
+  if (!d.warnings.empty()) {
+    fmt::print("warnings:\n");
+    for (const auto& w : d.warnings) fmt::print("  {}\n", w);
+  }
 }
 
-// A descriptor file: raw bytes, or hex text (as usbhid-dump prints it).
+// No device has a larger report descriptor than the kernel takes (HID_MAX_DESCRIPTOR_SIZE).
+constexpr size_t kMaxDescriptor = 4096;
+// Its hex text, with spaces, line breaks and comments: 1 MiB is room for any layout of the
+// largest, and still no endless read of a device given by mistake (/dev/zero).
+constexpr size_t kMaxDescriptorFile = size_t{1} << 20;
+// Half an hour of a 1 kHz device's 64-byte reports, about, as `hid record` writes them.
+constexpr size_t kMaxRecording = size_t{256} << 20;
+
+// A descriptor file: raw bytes, or hex text (as usbhid-dump prints it), where lines starting
+// with '#' are comments (as in tests/data/hid-descriptors).
 std::expected<std::vector<uint8_t>, std::string> read_descriptor_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::unexpected(fmt::format("{}: cannot read", path));
-  std::vector<uint8_t> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto file = io::read_bounded_file(path, kMaxDescriptorFile, "a report descriptor (at most 4096 bytes, or their hex text)");
+  if (!file) return std::unexpected(file.error());
+  const std::vector<uint8_t> raw(file->begin(), file->end());
   if (raw.empty()) return std::unexpected(fmt::format("{}: empty file", path));
-  const bool text = std::all_of(raw.begin(), raw.end(), [](uint8_t c) { return std::isxdigit(c) || std::isspace(c); });
-  if (!text) return raw;
+  std::string uncommented;
+  for (size_t i = 0; i < raw.size();) {
+    size_t end = i;
+    while (end < raw.size() && raw[end] != '\n') ++end;
+    size_t first = i;
+    while (first < end && (raw[first] == ' ' || raw[first] == '\t')) ++first;
+    if (first == end || raw[first] != '#') uncommented.append(raw.begin() + i, raw.begin() + end);
+    uncommented += '\n';
+    i = end + 1;
+  }
+  const bool text = std::all_of(uncommented.begin(), uncommented.end(), [](char c) {
+    return std::isxdigit(static_cast<unsigned char>(c)) || std::isspace(static_cast<unsigned char>(c));
+  });
+  // Larger than the kernel takes: no device's descriptor.
+  auto not_a_descriptor = [&](size_t n) {
+    return std::unexpected(fmt::format("{}: {} bytes: not a report descriptor (the kernel takes at most {})", path, n,
+                                       kMaxDescriptor));
+  };
+  if (!text) {
+    if (raw.size() > kMaxDescriptor) return not_a_descriptor(raw.size());
+    return raw;
+  }
   std::string hex;
-  for (uint8_t c : raw)
-    if (!std::isspace(c)) hex += static_cast<char>(c);
+  for (char c : uncommented)
+    if (!std::isspace(static_cast<unsigned char>(c))) hex += c;
   auto bytes = hid::from_hex(hex);
   if (!bytes) return std::unexpected(fmt::format("{}: hex text: {}", path, bytes.error()));
+  if (bytes->size() > kMaxDescriptor) return not_a_descriptor(bytes->size());
   return bytes;
 }
 
@@ -533,6 +573,10 @@ int hid_tool(const std::vector<std::string>& args) {
                                    : cmd == "descriptor" ? "DEVICE or --file FILE"
                                                          : "DEVICE"));
   if (cmd == "record" && o.out.empty()) return usage_error("record: --out: needs a file to write");
+  // Found out before the recording, not at its end when it is renamed into place.
+  if (std::error_code ec; cmd == "record" && std::filesystem::is_directory(o.out, ec))
+    return usage_error(fmt::format("record: --out: {} is a folder: give the recording's file, e.g. {}/phantom.rec", o.out,
+                                   o.out));
   if (!o.master_config.empty() && !o.master) return usage_error(fmt::format("{}: --master-config: needs --master", cmd));
 
   if (cmd == "descriptor" && !o.file.empty()) {
@@ -544,14 +588,22 @@ int hid_tool(const std::vector<std::string>& args) {
     return 0;
   }
   if (cmd == "replay") {
-    std::ifstream in((*positional)[0]);
-    if (!in) return failure(fmt::format("replay: {}: cannot read", (*positional)[0]));
-    std::stringstream ss;
-    ss << in.rdbuf();
-    auto rec = hid::parse_recording(ss.str());
+    // Refused at its first line when it is no recording (an endless device, a descriptor), and
+    // bounded: the whole text is held while it is parsed.
+    auto text = io::read_bounded_file((*positional)[0], kMaxRecording,
+                                      "a pd-diag hid recording (as hid record writes it; at most 256 MiB: record "
+                                      "shorter runs with --duration)",
+                                      "# pd-hid-recording");
+    if (!text) return failure("replay: " + text.error());
+    auto rec = hid::parse_recording(*text);
     if (!rec) return failure(fmt::format("replay: {}: {}", (*positional)[0], rec.error()));
-    if (auto d = hid::parse_descriptor(rec->descriptor); !d)
-      return failure(fmt::format("replay: {}: its report descriptor: {}", (*positional)[0], d.error().what()));
+    // On uhid the kernel takes reports of at most 4096 bytes: say so before creating a device
+    // it would refuse.
+    hid::ParseOptions po;
+    if (o.uhid) po.max_report_buffer = hid::kUhidMaxReportBuffer;
+    if (auto d = hid::parse_descriptor(rec->descriptor, po); !d)
+      return failure(fmt::format("replay: {}: its report descriptor: {}{}", (*positional)[0], d.error().what(),
+                                 o.uhid ? " (on uhid)" : ""));
     if (o.uhid) {
       if (o.master || o.json) return usage_error("replay: --uhid: plays to the kernel; --master and --json decode instead");
       static std::atomic<bool> stop{false};

@@ -20,7 +20,9 @@ std::vector<std::string> left_lines(const HudState& s) {
               : s.view_age_ms < 0 ? std::string("frame age n/a (clocks not synced yet)")
                                   : fmt::format("frame age {}", ms_text(s.view_age_ms)));
   l.push_back(fmt::format("link {}{}", s.link_up ? "up" : "DOWN", s.link_state.empty() ? "" : " (" + s.link_state + ")"));
-  l.push_back(fmt::format("down {:.1f} Mbit/s, {} losses", s.down_mbit_s, s.link_losses));
+  l.push_back(fmt::format("down {:.1f} Mbit/s", s.down_mbit_s));
+  // Two counts, not one: the times the link went down, and the messages that never arrived.
+  l.push_back(fmt::format("{} outages, {} msgs lost", s.link_losses, s.lost_messages));
   l.push_back(fmt::format("model v{}: {} pts", s.model_version, s.points));
   l.push_back(fmt::format("{} keyframes, {} facets", s.keyframes, s.facets));
   return l;

@@ -24,7 +24,8 @@ struct HudState {
   std::string link_state;
   double rtt_ms = -1;
   double down_mbit_s = 0;
-  uint64_t link_losses = 0;
+  uint64_t link_losses = 0;     // outages: times the link went down
+  uint64_t lost_messages = 0;   // messages from the other site that never arrived (sequence gaps)
   // Model.
   uint64_t model_version = 0;
   size_t points = 0, keyframes = 0, facets = 0;

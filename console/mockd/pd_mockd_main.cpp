@@ -12,16 +12,18 @@
 #include <fmt/format.h>
 
 #include "console/common/cli.h"
+#include "console/common/program.h"
 #include "drivers/can/socketcan_bus.h"
 #include "mocks/wam/puck_server.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
 std::atomic<bool> g_activate{false};
-}
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   using namespace pd;
+  // This process answers the driver on a real bus: its own output must never end it.
+  console::ignore_sigpipe();
   std::string bus_spec, arm = "wam4";
   double duration = 0, activate_after = -1;
   bool help = false;
@@ -52,25 +54,26 @@ int main(int argc, char** argv) {
   // Before anything else: SIGUSR1's default action would end the process.
   std::signal(SIGUSR1, [](int) { g_activate = true; });
   if (auto r = cli::parse(argc, argv, flags); !r) {
-    fmt::print(stderr, "pd-mockd: {}\n", r.error());
+    console::say(stderr, "pd-mockd: {}\n", r.error());
     return 2;
   }
   if (help) {
-    fmt::print("{}", cli::usage("pd-mockd",
-                                "The mock WAM (simulated pucks, safety puck and arm physics) on a real CAN interface,\n"
-                                "for pd-remote, pd-diag or the kernel tests in another process. SIGUSR1 presses\n"
-                                "Shift-Activate on its simulated pendant.",
-                                flags));
+    console::say(stdout, "{}",
+                 cli::usage("pd-mockd",
+                            "The mock WAM (simulated pucks, safety puck and arm physics) on a real CAN interface,\n"
+                            "for pd-remote, pd-diag or the kernel tests in another process. SIGUSR1 presses\n"
+                            "Shift-Activate on its simulated pendant.",
+                            flags));
     return 0;
   }
   if (bus_spec.empty()) {
-    fmt::print(stderr, "pd-mockd: --bus: needed (socketcan:IFACE)\n");
+    console::say(stderr, "pd-mockd: --bus: needed (socketcan:IFACE)\n");
     return 2;
   }
   const std::string iface = bus_spec.substr(10);
   auto bus = drivers::SocketCanBus::open(iface);
   if (!bus) {
-    fmt::print(stderr, "pd-mockd: {}\n", bus.error());
+    console::say(stderr, "pd-mockd: {}\n", bus.error());
     return 1;
   }
   SteadyClock clock;
@@ -87,7 +90,7 @@ int main(int argc, char** argv) {
       while (!g_stop && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(std::chrono::milliseconds(20));
       g_stop = true;
     });
-  fmt::print(stderr, "pd-mockd: the simulated {} on {} (pucks in RESET, as at power-up)\n", arm, iface);
+  console::say(stderr, "pd-mockd: the simulated {} on {} (pucks in RESET, as at power-up)\n", arm, iface);
   const TimePoint started = clock.now();
   bool activated_by_time = false;
   const auto c = mocks::serve_pucks(**bus, sim, clock, g_stop, [&](mocks::SimArm& arm) {
@@ -97,12 +100,18 @@ int main(int argc, char** argv) {
     if (auto* safety = arm.safety()) {
       const auto before = safety->mode();
       safety->shift_activate();
-      fmt::print(stderr, "pd-mockd: Shift-Activate pressed on the pendant: safety mode {} -> {}\n",
-                 static_cast<int>(before), static_cast<int>(safety->mode()));
+      console::say(stderr, "pd-mockd: Shift-Activate pressed on the pendant: safety mode {} -> {}\n",
+                   static_cast<int>(before), static_cast<int>(safety->mode()));
     }
   });
   if (timer.joinable()) timer.join();
-  fmt::print(stderr, "pd-mockd: {} frames from the host, {} replies, {} receive and {} send errors\n", c.from_host,
-             c.to_host, c.receive_errors, c.send_errors);
+  console::say(stderr, "pd-mockd: {} frames from the host, {} replies, {} receive and {} send errors{}\n", c.from_host,
+                 c.to_host, c.receive_errors, c.send_errors,
+                 console::unwritten_lines() > 0 ? fmt::format("; {} log lines not written", console::unwritten_lines())
+                                                : std::string());
   return 0;
 }
+
+}  // namespace
+
+int main(int argc, char** argv) { return pd::console::run_main("pd-mockd", run, argc, argv); }

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "console/common/program.h"
 #include "console/display/console_keys.h"
 #include "console/display/timewarp.h"
 #include "console/sim/metrics_writer.h"
@@ -88,7 +89,7 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
     last_trial = done["aligned"].get<bool>() ? fmt::format("{}: aligned in {:.1f} s", done["letter"].get<std::string>(),
                                                            done["time_to_align_s"].get<double>())
                                              : fmt::format("{}: not aligned", done["letter"].get<std::string>());
-    fmt::print(stderr, "pd-console: trial {}\n", last_trial);
+    console::say(stderr, "pd-console: trial {}\n", last_trial);
     nlohmann::json summary = done;
     summary.erase("samples");
     fig.trials.push_back(std::move(summary));
@@ -231,9 +232,9 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
       std::vector<double> recent(fig.motion_to_photon_ms.begin() + std::ptrdiff_t(logged_from),
                                  fig.motion_to_photon_ms.end());
       std::sort(recent.begin(), recent.end());
-      fmt::print(stderr, "pd-console: window {:.1f} fps, motion-to-photon p50 {:.1f} ms, p99 {:.1f} ms (last {:.0f} s)\n",
-                 recent.size() / seconds(swap->after_swap - last_log), recent[recent.size() / 2],
-                 recent[std::min(recent.size() - 1, recent.size() * 99 / 100)], seconds(swap->after_swap - last_log));
+      console::say(stderr, "pd-console: window {:.1f} fps, motion-to-photon p50 {:.1f} ms, p99 {:.1f} ms (last {:.0f} s)\n",
+                   recent.size() / seconds(swap->after_swap - last_log), recent[recent.size() / 2],
+                   recent[std::min(recent.size() - 1, recent.size() * 99 / 100)], seconds(swap->after_swap - last_log));
       last_log = swap->after_swap;
       logged_from = fig.motion_to_photon_ms.size();
     }
@@ -266,8 +267,8 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
       for (const auto& r : {layout.banner, layout.left, layout.right}) j["hud_rects"].push_back({r.x, r.y, r.w, r.h});
       if (auto r = sim::write_metrics((out / fmt::format("screenshot_{}.json", n)).string(), j); !r)
         return std::unexpected(r.error());
-      fmt::print(stderr, "pd-console: screenshot {} ({})\n", (out / fmt::format("screenshot_{}.png", n)).string(),
-                 raw ? "raw delayed" : hud.mode);
+      console::say(stderr, "pd-console: screenshot {} ({})\n", (out / fmt::format("screenshot_{}.png", n)).string(),
+                   raw ? "raw delayed" : hud.mode);
     }
     const std::optional<geo::Pose> camera_pose =
         view.serial != 0 ? std::optional(view.T_world_frame) : std::nullopt;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <csignal>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <thread>
 
@@ -21,6 +22,7 @@
 #include "console/common/cli.h"
 #include "console/common/heap_tuning.h"
 #include "console/common/link_flags.h"
+#include "console/common/program.h"
 #include "console/display/console_keys.h"
 #include "console/display/offscreen_display.h"
 #include "console/operator/console_window.h"
@@ -40,10 +42,39 @@ namespace {
 std::atomic<bool> g_stop{false};
 
 double ms(pd::Duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
-}  // namespace
 
-int main(int argc, char** argv) {
+// An exception out of a thread would abort at once; caught, it ends the run in order (the
+// master thread stopped, the window closed) and main reports it.
+class ThreadError {
+ public:
+  void run(const char* what, const std::function<void()>& body) {
+    try {
+      body();
+    } catch (const std::exception& e) {
+      set(fmt::format("{}: {}", what, e.what()));
+    } catch (...) {
+      set(fmt::format("{}: an exception that is not a std::exception", what));
+    }
+  }
+  std::string error() const {
+    std::lock_guard lock(mutex_);
+    return error_;
+  }
+
+ private:
+  void set(std::string e) {
+    std::lock_guard lock(mutex_);
+    if (error_.empty()) error_ = std::move(e);
+    g_stop = true;
+  }
+  mutable std::mutex mutex_;
+  std::string error_;
+};
+
+int run(int argc, char** argv) {
   using namespace pd;
+  // This process reads the master: its own output must never end it (see console::say).
+  console::ignore_sigpipe();
   console::reuse_large_buffers();
   console::LinkFlags lf;
   sim::SimOptions o;   // the run's figures, in pd-sim's metrics.json form
@@ -94,55 +125,56 @@ int main(int argc, char** argv) {
       cli::switch_flag("help", "this text", help),
   });
   if (auto r = cli::parse(argc, argv, flags); !r) {
-    fmt::print(stderr, "pd-console: {}\n", r.error());
+    console::say(stderr, "pd-console: {}\n", r.error());
     return 2;
   }
   if (help) {
-    fmt::print("{}", cli::usage("pd-console",
-                                "The operator site: the master (the mock Phantom on the standard motion), the predictor\n"
-                                "and the view, connected to pd-remote. Writes OUT/metrics.json (pd-sim's keys, plus\n"
-                                "`link`) and OUT/frames/*.png, each view scored against the true view. With --window\n"
-                                "the views are shown, late-latched to the master, with the HUD; its keys:\n" +
-                                    display::key_help(),
-                                flags));
+    console::say(stdout, "{}",
+                 cli::usage("pd-console",
+                            "The operator site: the master (the mock Phantom on the standard motion), the predictor\n"
+                            "and the view, connected to pd-remote. Writes OUT/metrics.json (pd-sim's keys, plus\n"
+                            "`link`) and OUT/frames/*.png, each view scored against the true view. With --window\n"
+                            "the views are shown, late-latched to the master, with the HUD; its keys:\n" +
+                                display::key_help(),
+                            flags));
     return 0;
   }
   const bool size_given = wc.window.width > 0;
   if (window && headless) {
-    fmt::print(stderr, "pd-console: --headless: not with --window\n");
+    console::say(stderr, "pd-console: --headless: not with --window\n");
     return 2;
   }
   if (!window && (wc.window.fullscreen || wc.start_trial || size_given || offscreen || wc.record ||
                   wc.screenshot_every_s > 0)) {
-    fmt::print(stderr, "pd-console: --{}: only with --window\n",
-               wc.window.fullscreen ? "fullscreen"
-               : wc.start_trial     ? "trial"
-               : offscreen          ? "offscreen"
-               : wc.record          ? "record"
-               : size_given         ? "window-size"
-                                    : "screenshot-every");
+    console::say(stderr, "pd-console: --{}: only with --window\n",
+                 wc.window.fullscreen ? "fullscreen"
+                 : wc.start_trial     ? "trial"
+                 : offscreen          ? "offscreen"
+                 : wc.record          ? "record"
+                 : size_given         ? "window-size"
+                                      : "screenshot-every");
     return 2;
   }
   if (offscreen && wc.window.fullscreen) {
-    fmt::print(stderr, "pd-console: --fullscreen: not with --offscreen (no screen to fill)\n");
+    console::say(stderr, "pd-console: --fullscreen: not with --offscreen (no screen to fill)\n");
     return 2;
   }
   if (window && !video.empty()) {
-    fmt::print(stderr, "pd-console: --video: only without --window (in the window, R records what it shows)\n");
+    console::say(stderr, "pd-console: --video: only without --window (in the window, R records what it shows)\n");
     return 2;
   }
   if (o.duration_s < 0) o.duration_s = window ? 1e6 : 10;
   if (window && !size_given) wc.window.width = o.width, wc.window.height = o.height;
   auto net = console::network_config(lf, link::LinkRole::Operator, "pd-console", o.seed);
   if (!net) {
-    fmt::print(stderr, "pd-console: {}\n", net.error());
+    console::say(stderr, "pd-console: {}\n", net.error());
     return 2;
   }
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(fs::path(o.out_dir) / "frames", ec);
   if (ec) {
-    fmt::print(stderr, "pd-console: --out: {}: cannot create: {}\n", o.out_dir, ec.message());
+    console::say(stderr, "pd-console: --out: {}: cannot create: {}\n", o.out_dir, ec.message());
     return 2;
   }
   fs::remove(fs::path(o.out_dir) / "metrics.json", ec);
@@ -152,33 +184,33 @@ int main(int argc, char** argv) {
   const geo::CameraIntrinsics camera = geo::CameraIntrinsics::elbow_camera(o.width, o.height);
   auto link = link::ZmqLink::open(link::LinkRole::Operator, *net, clock);
   if (!link) {
-    fmt::print(stderr, "pd-console: {}\n", link.error());
+    console::say(stderr, "pd-console: {}\n", link.error());
     return 1;
   }
   std::signal(SIGINT, [](int) { g_stop = true; });
   std::signal(SIGTERM, [](int) { g_stop = true; });
-  fmt::print(stderr, "pd-console: connecting to {}\n", net->endpoint);
+  console::say(stderr, "pd-console: connecting to {}\n", net->endpoint);
   const TimePoint connect_start = clock.now();
   std::string last_wait;
   while (!g_stop && !(*link)->peer_present()) {
     const auto s = (*link)->status();
     if (s.counters.refused_second_operator > 0 && s.error != last_wait) {   // another console is in control
-      fmt::print(stderr, "pd-console: {}\n", s.error);
+      console::say(stderr, "pd-console: {}\n", s.error);
       last_wait = s.error;
     }
     if (s.state == link::LinkState::Refused) {
-      fmt::print(stderr, "pd-console: the remote refused this console: {}\n", s.error);
+      console::say(stderr, "pd-console: the remote refused this console: {}\n", s.error);
       return 1;
     }
     if (clock.now() - connect_start > from_seconds(connect_timeout)) {
-      fmt::print(stderr, "pd-console: no remote answered at {} within {} s{}{} (is pd-remote running, with this "
-                 "console's .pub in its --allow? is --server-key the remote's .pub? a firewall in between?)\n",
-                 net->endpoint, connect_timeout, s.error.empty() ? "" : ": ", s.error);
+      console::say(stderr, "pd-console: no remote answered at {} within {} s{}{} (is pd-remote running, with this "
+                   "console's .pub in its --allow? is --server-key the remote's .pub? a firewall in between?)\n",
+                   net->endpoint, connect_timeout, s.error.empty() ? "" : ": ", s.error);
       return 1;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  fmt::print(stderr, "pd-console: connected to {} ({})\n", net->endpoint, (*link)->status().peer_program);
+  console::say(stderr, "pd-console: connected to {} ({})\n", net->endpoint, (*link)->status().peer_program);
 
   const double plane_depth = o.rig.plane_depth_fraction_of_reach * o.rig.reach_m;
   // The views pd-sim draws, from the frames and the model that crossed the link.
@@ -197,7 +229,8 @@ int main(int argc, char** argv) {
   // latch never waits behind a frame being decoded under the site's.
   std::mutex pose_mutex;
   std::pair<geo::Pose, TimePoint> pose_now{o.rig.home(), clock.now()};
-  std::thread master_thread([&] {
+  ThreadError thread_error;
+  std::thread master_thread([&] { thread_error.run("the master thread", [&] {
     TimePoint next = clock.now();
     for (uint64_t k = 1; !g_stop; ++k) {
       // Behind (a loaded machine): skip the missed ticks rather than run them back to back,
@@ -210,7 +243,7 @@ int main(int argc, char** argv) {
       std::lock_guard pose_lock(pose_mutex);
       pose_now = {op.desired(), op.last_master_time()};
     }
-  });
+  }); });
   // Every way out stops the master thread first (a joinable thread at exit aborts).
   struct StopMaster {
     std::thread& t;
@@ -282,15 +315,15 @@ int main(int argc, char** argv) {
           anchored = op.anchored();
         }
         if (!anchored) {
-          fmt::print(stderr, "pd-console: connected, but the remote has not said where the arm is (is its arm running? "
-                     "see pd-remote's log); no command is sent until it does\n");
+          console::say(stderr, "pd-console: connected, but the remote has not said where the arm is (is its arm running? "
+                       "see pd-remote's log); no command is sent until it does\n");
           op_anchored_reported = true;
         }
       }
       if (up != was_up) {
         const auto s = (*link)->status();
-        fmt::print(stderr, "pd-console: link {}{}{}\n", up ? "back" : "lost", s.error.empty() || up ? "" : ": ",
-                   up ? "" : s.error);
+        console::say(stderr, "pd-console: link {}{}{}\n", up ? "back" : "lost", s.error.empty() || up ? "" : ": ",
+                     up ? "" : s.error);
         if (!up) ++link_losses;
         was_up = up;
       }
@@ -322,7 +355,7 @@ int main(int argc, char** argv) {
       if (auto r = (*truth_renderer)->render(desired, truth); !r) return std::unexpected("the truth: " + r.error());
       sim::score_views(result, views, *newest, truth, sim::is_moving(desired, newest->T_world_camera));
       if (views.shown != last_mode) {
-        fmt::print(stderr, "pd-console: showing {}: {}\n", predict::mode_name(views.shown), views.reason);
+        console::say(stderr, "pd-console: showing {}: {}\n", predict::mode_name(views.shown), views.reason);
         last_mode = views.shown;
       }
       if (o.save_frames || result.frames % 30 == 1) {
@@ -345,21 +378,28 @@ int main(int argc, char** argv) {
     if (!video.empty()) {
       video_out.open(video, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), o.display_hz, cv::Size(o.width, o.height));
       if (!video_out.isOpened()) {
-        fmt::print(stderr, "pd-console: --video: {}: could not open an MP4 writer (is the folder writable?)\n", video);
+        console::say(stderr, "pd-console: --video: {}: could not open an MP4 writer (is the folder writable?)\n", video);
         return 1;
       }
     }
     if (auto r = run_views(); !r) {
-      fmt::print(stderr, "pd-console: {}\n", r.error());
+      console::say(stderr, "pd-console: {}\n", r.error());
       return 1;
     }
     video_out.release();
   } else {
     std::expected<void, std::string> views_done;
-    std::thread view_thread([&] {
+    std::thread view_thread([&] { thread_error.run("the view thread", [&] {
       views_done = run_views();
       g_stop = true;   // the run's --duration is over, or the views failed: close the window
-    });
+    }); });
+    struct StopViews {   // as StopMaster, for the view thread
+      std::thread& t;
+      ~StopViews() {
+        g_stop = true;
+        if (t.joinable()) t.join();
+      }
+    } stop_views{view_thread};
     // What the window reads from the site at each latch.
     display::HudState site_hud;
     TimePoint site_hud_time{};
@@ -387,6 +427,7 @@ int main(int argc, char** argv) {
       const double run_s = seconds(now - start);
       h.down_mbit_s = run_s > 0 ? s.counters.bytes_received * 8 / run_s / 1e6 : 0;
       h.link_losses = op.counters().link_losses;
+      h.lost_messages = s.counters.gaps;
       if (const auto& a = op.arm_report()) {
         h.arm_known = true;
         h.arm_lifecycle = a->lifecycle;
@@ -448,18 +489,22 @@ int main(int argc, char** argv) {
     g_stop = true;
     view_thread.join();
     if (!f) {
-      fmt::print(stderr, "pd-console: the {}: {} (run without --window to write the views instead{})\n",
-                 offscreen ? "offscreen console" : "window", f.error(), offscreen ? "" : ", or add --offscreen");
+      console::say(stderr, "pd-console: the {}: {} (run without --window to write the views instead{})\n",
+                   offscreen ? "offscreen console" : "window", f.error(), offscreen ? "" : ", or add --offscreen");
       return 1;
     }
     if (!views_done) {
-      fmt::print(stderr, "pd-console: {}\n", views_done.error());
+      console::say(stderr, "pd-console: {}\n", views_done.error());
       return 1;
     }
     shown = std::move(*f);
   }
   g_stop = true;
   master_thread.join();   // before reading what the master thread wrote
+  if (const std::string e = thread_error.error(); !e.empty()) {
+    console::say(stderr, "pd-console: internal error in {} (please report)\n", e);
+    return 1;
+  }
 
   const auto s = (*link)->status();
   const auto& oc = op.counters();
@@ -479,6 +524,8 @@ int main(int argc, char** argv) {
       {"link.down.received", double(s.counters.received)},
       {"link.down.bytes", double(s.counters.bytes_received)},
       {"display.frames", double(result.frames)},
+      // Lines of this program's own output that could not be written (a full disk, a closed pipe).
+      {"console.unwritten_log_lines", double(console::unwritten_lines())},
   };
   if (s.clock) o.delay_s = s.clock->rtt_ns / 1e9;
   auto metrics = sim::metrics_json(o, result);
@@ -497,7 +544,8 @@ int main(int argc, char** argv) {
       {"frame_age_ms_p99", frame_age_ms.empty() ? nlohmann::json(nullptr) : nlohmann::json(sim::percentile(frame_age_ms, 0.99))},
       {"down_mbit_s", run_s > 0 ? s.counters.bytes_received * 8 / run_s / 1e6 : 0.0},
       {"up_mbit_s", run_s > 0 ? s.counters.bytes_sent * 8 / run_s / 1e6 : 0.0},
-      {"losses", link_losses},
+      {"losses", link_losses},   // outages: the link went down this many times
+      {"lost_messages", s.counters.gaps},   // messages from the remote that never arrived
       {"views_while_lost", views_link_lost},
       {"dropped_video", s.counters.dropped_video},
       {"malformed", s.counters.malformed},
@@ -541,30 +589,38 @@ int main(int argc, char** argv) {
         {"recordings", shown->recordings},
         {"trials", shown->trials},
     };
-    fmt::print("pd-console: window {}x{}: {} frames, {:.1f} fps; motion-to-photon p50 {:.1f} ms, p99 {:.1f} ms "
-               "(render-to-photon p50 {:.1f} ms)\n",
-               shown->width, shown->height, shown->frames, metrics["display"]["fps"].get<double>(),
-               sim::percentile(shown->motion_to_photon_ms, 0.5), sim::percentile(shown->motion_to_photon_ms, 0.99),
-               shown->render_to_photon_ms.empty() ? 0.0 : sim::percentile(shown->render_to_photon_ms, 0.5));
+    console::say(stdout, "pd-console: window {}x{}: {} frames, {:.1f} fps; motion-to-photon p50 {:.1f} ms, p99 {:.1f} ms "
+                 "(render-to-photon p50 {:.1f} ms)\n",
+                 shown->width, shown->height, shown->frames, metrics["display"]["fps"].get<double>(),
+                 sim::percentile(shown->motion_to_photon_ms, 0.5), sim::percentile(shown->motion_to_photon_ms, 0.99),
+                 shown->render_to_photon_ms.empty() ? 0.0 : sim::percentile(shown->render_to_photon_ms, 0.5));
   }
   const std::string path = (fs::path(o.out_dir) / "metrics.json").string();
   if (auto w = sim::write_metrics(path, metrics); !w) {
-    fmt::print(stderr, "pd-console: {} (check that the folder is writable)\n", w.error());
+    console::say(stderr, "pd-console: {} (check that the folder is writable)\n", w.error());
     return 1;
   }
   const auto& m = metrics["modes"];
   auto fig = [](const nlohmann::json& v) {
     return v.is_number() && std::isfinite(v.get<double>()) ? fmt::format("{:.2f}", v.get<double>()) : "n/a";
   };
-  fmt::print("pd-console: {} views ({} moving); PSNR moving: delayed {} dB, plane {}, structure {}, model {}, shown {}; "
-             "model v{} ({} points, {} keyframes, {} facets); rtt {} ms, offset {} ms (+-{}), frame age p50 {} ms; "
-             "down {:.1f} Mbit/s\n",
-             result.frames, result.moving_frames, fig(m["delayed"]["psnr_db_moving"]), fig(m["plane"]["psnr_db_moving"]),
-             fig(m["structure"]["psnr_db_moving"]), fig(m["model"]["psnr_db_moving"]), fig(m["shown"]["psnr_db_moving"]),
-             held ? held->version : 0, held ? held->points.size() : 0, held ? held->keyframes.size() : 0,
-             held ? held->mesh_triangles.size() : 0,
-             fig(metrics["link"]["rtt_ms"]), fig(metrics["link"]["offset_ms"]), fig(metrics["link"]["offset_bound_ms"]),
-             fig(metrics["link"]["frame_age_ms_p50"]), metrics["link"]["down_mbit_s"].get<double>());
-  fmt::print("wrote {}\n", path);
+  console::say(stdout, "pd-console: {} views ({} moving); PSNR moving: delayed {} dB, plane {}, structure {}, model {}, shown {}; "
+               "model v{} ({} points, {} keyframes, {} facets); rtt {} ms, offset {} ms (+-{}), frame age p50 {} ms; "
+               "down {:.1f} Mbit/s\n",
+               result.frames, result.moving_frames, fig(m["delayed"]["psnr_db_moving"]), fig(m["plane"]["psnr_db_moving"]),
+               fig(m["structure"]["psnr_db_moving"]), fig(m["model"]["psnr_db_moving"]), fig(m["shown"]["psnr_db_moving"]),
+               held ? held->version : 0, held ? held->points.size() : 0, held ? held->keyframes.size() : 0,
+               held ? held->mesh_triangles.size() : 0,
+               fig(metrics["link"]["rtt_ms"]), fig(metrics["link"]["offset_ms"]), fig(metrics["link"]["offset_bound_ms"]),
+               fig(metrics["link"]["frame_age_ms_p50"]), metrics["link"]["down_mbit_s"].get<double>());
+  console::say(stdout, "wrote {}\n", path);
+  // Never fatal, but said: what of this run's own output is missing (also in metrics.json).
+  if (const uint64_t n = console::unwritten_lines(); n > 0)
+    console::say(stderr, "pd-console: {} lines of its own output could not be written (a full disk? a closed pipe?)\n",
+                 n);
   return 0;
 }
+
+}  // namespace
+
+int main(int argc, char** argv) { return pd::console::run_main("pd-console", run, argc, argv); }

@@ -14,6 +14,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <thread>
 
@@ -22,6 +23,7 @@
 #include "console/common/cli.h"
 #include "console/common/heap_tuning.h"
 #include "console/common/link_flags.h"
+#include "console/common/program.h"
 #include "console/sim/kinematic_noise.h"
 #include "console/sim/mock_remote_rig.h"
 #include "console/remote/wam_rig.h"
@@ -31,10 +33,46 @@
 
 namespace {
 std::atomic<bool> g_stop{false};
+
+// A joinable thread left at exit aborts the process: every way out of run(), an exception
+// too, stops and joins the control and saver threads first.
+struct JoinOnExit {
+  std::thread& thread;
+  std::function<void()> wake;   // what the thread may be waiting on
+  ~JoinOnExit() {
+    g_stop = true;
+    if (wake) wake();
+    if (thread.joinable()) thread.join();
+  }
+};
+
+// The map must go where --map says, found out at the start rather than at the first save
+// seconds later: a file, not a folder, in a folder that exists and takes new files (each save
+// writes FILE.tmp beside it, then renames it over FILE).
+std::expected<void, std::string> check_map_path(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::is_directory(fs::status(path, ec))) {
+    std::string folder = path;
+    while (folder.size() > 1 && folder.back() == '/') folder.pop_back();
+    return std::unexpected(fmt::format("{}: is a folder: give the map's file, e.g. {}/remote.map", path, folder));
+  }
+  const fs::path folder = fs::absolute(path, ec).parent_path();
+  const auto folder_status = fs::status(folder, ec);
+  if (!fs::exists(folder_status))
+    return std::unexpected(fmt::format("{}: the folder {} does not exist (create it first)", path, folder.string()));
+  if (!fs::is_directory(folder_status))
+    return std::unexpected(fmt::format("{}: {} is a file, not a folder", path, folder.string()));
+  if (::access(folder.c_str(), W_OK | X_OK) != 0)
+    return std::unexpected(fmt::format("{}: the folder {} is not writable (each save writes {}.tmp there)", path,
+                                       folder.string(), fs::path(path).filename().string()));
+  return {};
 }
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   using namespace pd;
+  // This process drives the arm: its own output must never end it (see console::say).
+  console::ignore_sigpipe();
   console::reuse_large_buffers();
   console::LinkFlags lf;
   sim::RigConfig rig;
@@ -70,21 +108,22 @@ int main(int argc, char** argv) {
       cli::switch_flag("help", "this text", help),
   });
   if (auto r = cli::parse(argc, argv, flags); !r) {
-    fmt::print(stderr, "pd-remote: {}\n", r.error());
+    console::say(stderr, "pd-remote: {}\n", r.error());
     return 2;
   }
   if (help) {
-    fmt::print("{}", cli::usage("pd-remote",
-                                "The remote site: the arm, the camera and the reconstruction (the mock rig, or the\n"
-                                "WAM and the elbow camera with --can and --camera), serving one operator console over an\n"
-                                "encrypted, authenticated ZeroMQ link. Only consoles whose public keys are listed with\n"
-                                "--allow get through.",
-                                flags));
+    console::say(stdout, "{}",
+                 cli::usage("pd-remote",
+                            "The remote site: the arm, the camera and the reconstruction (the mock rig, or the\n"
+                            "WAM and the elbow camera with --can and --camera), serving one operator console over an\n"
+                            "encrypted, authenticated ZeroMQ link. Only consoles whose public keys are listed with\n"
+                            "--allow get through.",
+                            flags));
     return 0;
   }
   if (real.can_interface.empty() != real.camera_device.empty()) {
-    fmt::print(stderr, "pd-remote: {}: the real rig needs both --can and --camera\n",
-               real.can_interface.empty() ? "--can" : "--camera");
+    console::say(stderr, "pd-remote: {}: the real rig needs both --can and --camera\n",
+                 real.can_interface.empty() ? "--can" : "--camera");
     return 2;
   }
   const bool real_rig = !real.can_interface.empty();
@@ -92,13 +131,25 @@ int main(int argc, char** argv) {
   real.height = height;
   auto net = console::network_config(lf, link::LinkRole::Remote, "pd-remote", seed);
   if (!net) {
-    fmt::print(stderr, "pd-remote: {}\n", net.error());
+    console::say(stderr, "pd-remote: {}\n", net.error());
     return 2;
   }
-  std::FILE* trace = nullptr;
-  if (!trace_path.empty() && !(trace = std::fopen(trace_path.c_str(), "w"))) {
-    fmt::print(stderr, "pd-remote: --trace: {}: cannot open for writing\n", trace_path);
-    return 2;
+  if (!map_path.empty()) {
+    if (auto r = check_map_path(map_path); !r) {
+      console::say(stderr, "pd-remote: --map: {}\n", r.error());
+      return 2;
+    }
+  }
+  // The trace is written from the control cycle; a write that fails (a full disk) loses its
+  // lines, counted in the status and done lines, and never stops the arm.
+  std::unique_ptr<console::LineLog> trace;
+  if (!trace_path.empty()) {
+    auto t = console::LineLog::open(trace_path);
+    if (!t) {
+      console::say(stderr, "pd-remote: --trace: {}\n", t.error());
+      return 2;
+    }
+    trace = std::move(*t);
   }
 
   OffsetClock clock(from_seconds(clock_offset));
@@ -116,9 +167,9 @@ int main(int argc, char** argv) {
   if (real_rig) {
     auto r = remote::open_wam_rig(real, clock);
     if (!r) {
-      fmt::print(stderr, "pd-remote: the real rig: {} (is the interface up, `ip link set {} up type can bitrate "
-                 "1000000`? is the camera there, `pd-diag camera list`?)\n",
-                 r.error(), real.can_interface);
+      console::say(stderr, "pd-remote: the real rig: {} (is the interface up, `ip link set {} up type can bitrate "
+                   "1000000`? is the camera there, `pd-diag camera list`?)\n",
+                   r.error(), real.can_interface);
       return 1;
     }
     wam_rig = std::move(*r);
@@ -129,7 +180,7 @@ int main(int argc, char** argv) {
   } else {
     auto context = render::EglContext::create_headless();
     if (!context) {
-      fmt::print(stderr, "pd-remote: the mock camera's renderer: {}\n", context.error());
+      console::say(stderr, "pd-remote: the mock camera's renderer: {}\n", context.error());
       return 1;
     }
     gl = std::move(*context);
@@ -138,7 +189,7 @@ int main(int argc, char** argv) {
       return true_pose;
     });
     if (!m) {
-      fmt::print(stderr, "pd-remote: the mock rig: {}\n", m.error());
+      console::say(stderr, "pd-remote: the mock rig: {}\n", m.error());
       return 1;
     }
     mock = std::move(*m);
@@ -152,8 +203,8 @@ int main(int argc, char** argv) {
   auto link = link::ZmqLink::open(link::LinkRole::Remote, *net, clock);
   if (!link) {
     const bool bind = link.error().starts_with("bind");
-    fmt::print(stderr, "pd-remote: {}{}\n", link.error(),
-               bind ? " (is another pd-remote running? choose another port with --listen)" : "");
+    console::say(stderr, "pd-remote: {}{}\n", link.error(),
+                 bind ? " (is another pd-remote running? choose another port with --listen)" : "");
     return 1;
   }
   site::RemoteConfig rc;
@@ -168,24 +219,16 @@ int main(int argc, char** argv) {
   if (rig.recon_enabled) {
     model = std::make_unique<site::RemoteModel>(sim::remote_model_config(rig, camera));
     std::error_code ec;
-    if (!map_path.empty() && !std::filesystem::exists(map_path, ec)) {
-      // Found out now, not at the first save seconds later: the folder must take the file.
-      const auto folder = std::filesystem::absolute(map_path, ec).parent_path();
-      if (::access(folder.c_str(), W_OK) != 0) {
-        fmt::print(stderr, "pd-remote: --map: {}: the folder {} is not writable\n", map_path, folder.string());
-        return 2;
-      }
-    }
     if (!map_path.empty() && std::filesystem::exists(map_path, ec)) {
       // A map that does not read is kept as it is, and nothing starts on top of it: saving
       // over it would lose what it holds.
       if (auto r = model->load(map_path); !r) {
-        fmt::print(stderr, "pd-remote: --map: {} (move it aside to start a new map)\n", r.error());
+        console::say(stderr, "pd-remote: --map: {} (move it aside to start a new map)\n", r.error());
         return 1;
       }
       const auto snap = model->reconstruction().snapshot();
-      fmt::print(stderr, "pd-remote: loaded {}: {} keyframes, {} points\n", map_path, snap->keyframes.size(),
-                 snap->points.size());
+      console::say(stderr, "pd-remote: loaded {}: {} keyframes, {} points\n", map_path, snap->keyframes.size(),
+                   snap->points.size());
     }
     remote.set_frame_observer([&](const drivers::Frame& f, const geo::Pose& T_kinematic) {
       const cv::Mat rgb(f.image.height, f.image.width, f.image.channels == 3 ? CV_8UC3 : CV_8UC1,
@@ -194,11 +237,11 @@ int main(int argc, char** argv) {
       remote.publish_model(*model->content());
     });
   } else if (!map_path.empty()) {
-    fmt::print(stderr, "pd-remote: --map: the rig configuration turns the reconstruction off (recon.enabled is false): no map to keep\n");
+    console::say(stderr, "pd-remote: --map: the rig configuration turns the reconstruction off (recon.enabled is false): no map to keep\n");
     return 2;
   }
   if (auto r = remote.start(); !r) {
-    fmt::print(stderr, "pd-remote: the arm did not start: {}\n", r.error());
+    console::say(stderr, "pd-remote: the arm did not start: {}\n", r.error());
     return 1;
   }
   {
@@ -207,15 +250,42 @@ int main(int argc, char** argv) {
   }
   std::signal(SIGINT, [](int) { g_stop = true; });
   std::signal(SIGTERM, [](int) { g_stop = true; });
-  fmt::print(stderr, "pd-remote: listening on {} for {} operator key(s); the arm is held until a console commands\n",
-             (*link)->endpoint(), net->allowed_operators.size());
+  console::say(stderr, "pd-remote: listening on {} for {} operator key(s); the arm is held until a console commands\n",
+               (*link)->endpoint(), net->allowed_operators.size());
+
+  // An exception out of a thread would abort at once; caught, it stops the run in order (the
+  // arm held and stopped) and is reported at the end.
+  std::mutex thread_error_mutex;
+  std::string thread_error;
+  auto guarded = [&](const char* what, const std::function<void()>& body) {
+    try {
+      body();
+    } catch (const std::exception& e) {
+      std::lock_guard lock(thread_error_mutex);
+      if (thread_error.empty()) thread_error = fmt::format("{}: {}", what, e.what());
+      g_stop = true;
+    } catch (...) {
+      std::lock_guard lock(thread_error_mutex);
+      if (thread_error.empty()) thread_error = fmt::format("{}: an exception that is not a std::exception", what);
+      g_stop = true;
+    }
+  };
+  // What could not be written, for the status and done lines ("" when all was).
+  auto unwritten = [&] {
+    std::string out;
+    if (trace && trace->lost() > 0)
+      out += fmt::format("; trace: {} of {} lines not written ({}: {})", trace->lost(), trace->lines(), trace->path(),
+                         trace->error());
+    if (const uint64_t n = console::unwritten_lines(); n > 0) out += fmt::format("; {} log lines not written", n);
+    return out;
+  };
 
   // The arm's control cycle at 500 Hz.
   std::atomic<uint64_t> late_cycles{0}, commands{0}, holds{0};   // the control thread's, for the status lines
-  std::thread control([&] {
+  std::thread control([&] { guarded("the control cycle", [&] {
     const Duration period = real_rig ? from_seconds(1.0 / real.control_hz) : std::chrono::milliseconds(2);
     TimePoint next = clock.now();
-    if (trace) std::fputs("time_ns,link_up,holding_for_peer,commands,x,y,z\n", trace);
+    if (trace) trace->line("time_ns,link_up,holding_for_peer,commands,x,y,z");
     while (!g_stop) {
       next += period;
       clock.sleep_until(next);
@@ -232,11 +302,12 @@ int main(int argc, char** argv) {
         true_pose = p;
       }
       if (trace)
-        fmt::print(trace, "{},{},{},{},{:.6f},{:.6f},{:.6f}\n", link::to_ns(clock.now()), (*link)->peer_present() ? 1 : 0,
-                   remote.counters().peer_holds, remote.counters().commands, p.translation().x(), p.translation().y(),
-                   p.translation().z());
+        trace->line(fmt::format("{},{},{},{},{:.6f},{:.6f},{:.6f}", link::to_ns(clock.now()), (*link)->peer_present() ? 1 : 0,
+                                remote.counters().peer_holds, remote.counters().commands, p.translation().x(),
+                                p.translation().y(), p.translation().z()));
     }
-  });
+  }); });
+  JoinOnExit join_control{control, nullptr};
 
   // The map saved when it changed, on its own thread: writing every keyframe's image takes
   // a while, and the camera must not wait for it. Each save replaces the file atomically.
@@ -250,24 +321,28 @@ int main(int argc, char** argv) {
     if (before->version == saved_version) return true;
     if (auto r = model->save(map_path); !r) {
       ++save_failures;
-      fmt::print(stderr, "pd-remote: saving the map: {} (the last save stays as it was)\n", r.error());
+      console::say(stderr, "pd-remote: saving the map: {} (the last save stays as it was)\n", r.error());
       return false;
     }
     saved_version = before->version;
     ++saves;
     // Said only once it is on disk: what this line counts survives a crash from now on.
-    fmt::print(stderr, "pd-remote: map saved to {}: {} keyframes, {} points\n", map_path, before->keyframes.size(),
-               before->points.size());
+    console::say(stderr, "pd-remote: map saved to {}: {} keyframes, {} points\n", map_path, before->keyframes.size(),
+                 before->points.size());
     return true;
   };
   uint64_t saved_version = model ? model->reconstruction().snapshot()->version : 0;
   std::thread saver;
   if (model && !map_path.empty()) {
-    saver = std::thread([&] {
+    saver = std::thread([&] { guarded("saving the map", [&] {
       std::unique_lock lock(save_mutex);
       while (!save_cv.wait_for(lock, from_seconds(save_every), [] { return g_stop.load(); })) save_map(saved_version);
-    });
+    }); });
   }
+  JoinOnExit join_saver{saver, [&] {
+                          std::lock_guard lock(save_mutex);   // the saver is waiting, or finishing a save
+                          save_cv.notify_all();
+                        }};
 
   const TimePoint start = clock.now();
   TimePoint next_status = start + from_seconds(status_every);
@@ -277,12 +352,12 @@ int main(int argc, char** argv) {
     remote.camera_tick();
     const auto s = (*link)->status();
     if (s.state != last_state) {
-      fmt::print(stderr, "pd-remote: link {}{}{}\n", link::link_state_name(s.state), s.error.empty() ? "" : ": ",
-                 s.error);
+      console::say(stderr, "pd-remote: link {}{}{}\n", link::link_state_name(s.state), s.error.empty() ? "" : ": ",
+                   s.error);
       last_state = s.state;
     }
     if (s.last_refusal != last_refusal) {   // at once: the person at the remote needs the key to list
-      fmt::print(stderr, "pd-remote: {}\n", s.last_refusal);
+      console::say(stderr, "pd-remote: {}\n", s.last_refusal);
       last_refusal = s.last_refusal;
     }
     if (status_every > 0 && clock.now() >= next_status) {
@@ -294,9 +369,9 @@ int main(int argc, char** argv) {
                                    remote.model_publisher().version(), c->points.size(), c->keyframes.size(),
                                    c->facets.size(), remote.counters().model_updates, saves.load());
       }
-      fmt::print(stderr, "pd-remote: {} commands, {} frames sent, {} holds, link {} (sent {}, dropped video {}, refused keys {}){}\n",
-                 commands.load(), remote.counters().frames_sent, holds.load(), link::link_state_name(s.state), s.counters.sent,
-                 s.counters.dropped_video, s.counters.auth_denied, model_status);
+      console::say(stderr, "pd-remote: {} commands, {} frames sent, {} holds, link {} (sent {}, dropped video {}, refused keys {}){}{}\n",
+                   commands.load(), remote.counters().frames_sent, holds.load(), link::link_state_name(s.state), s.counters.sent,
+                   s.counters.dropped_video, s.counters.auth_denied, model_status, unwritten());
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
@@ -315,26 +390,41 @@ int main(int argc, char** argv) {
     model->reconstruction().wait_idle();   // the last keyframes mapped, then saved
     last_save_ok = save_map(saved_version);
   }
-  if (trace) std::fclose(trace);
+  const bool trace_ok = !trace || trace->close();
   const auto s = (*link)->status();
   const auto& c = remote.counters();
-  fmt::print(stderr,
-             "pd-remote: done: {} commands ({} stale, {} rejected), {} frames sent, {} holds for a lost console, {} late "
-             "control cycles, {} poses out of the arm's reach, {} arm errors{}{}; link: {} sent, {} received, {} malformed, "
-             "{} duplicates, {} refused keys{}{}\n",
-             c.commands, c.stale_commands, c.rejected_commands, c.frames_sent, c.peer_holds, late_cycles.load(),
-             c.ik_failures, c.arm_errors, remote.last_error().empty() ? "" : " (last error: ",
-             remote.last_error().empty() ? "" : remote.last_error() + ")", s.counters.sent, s.counters.received,
-             s.counters.malformed, s.counters.duplicates, s.counters.auth_denied,
-             s.last_refusal.empty() ? "" : " (last: ", s.last_refusal.empty() ? "" : s.last_refusal + ")");
+  console::say(stderr,
+               "pd-remote: done: {} commands ({} stale, {} rejected), {} frames sent, {} holds for a lost console, {} late "
+               "control cycles, {} poses out of the arm's reach, {} arm errors, {} CAN frames the kernel dropped{}{}; link: {} "
+               "sent, {} received, {} malformed, {} duplicates, {} refused keys{}{}{}\n",
+               c.commands, c.stale_commands, c.rejected_commands, c.frames_sent, c.peer_holds, late_cycles.load(),
+               c.ik_failures, c.arm_errors, wam->counters().bus_rx_overflows, remote.last_error().empty() ? "" : " (last error: ",
+               remote.last_error().empty() ? "" : remote.last_error() + ")", s.counters.sent, s.counters.received,
+               s.counters.malformed, s.counters.duplicates, s.counters.auth_denied,
+               s.last_refusal.empty() ? "" : " (last: ", s.last_refusal.empty() ? "" : s.last_refusal + ")", unwritten());
+  int status = 0;
+  if (!thread_error.empty()) {
+    console::say(stderr, "pd-remote: internal error in {} (please report); the arm was stopped\n", thread_error);
+    status = 1;
+  }
   if (!last_save_ok) {
-    fmt::print(stderr, "pd-remote: the map's last changes are not on disk ({} failed saves; see above)\n",
-               save_failures.load());
-    return 1;
+    console::say(stderr, "pd-remote: the map's last changes are not on disk ({} failed saves; see above)\n",
+                 save_failures.load());
+    status = 1;
+  }
+  if (!trace_ok) {
+    // The run itself went on: a trace is never worth stopping the arm for.
+    console::say(stderr, "pd-remote: --trace: {} is incomplete: {} of {} lines not written ({})\n", trace->path(),
+                 trace->lost(), trace->lines(), trace->error());
+    status = 1;
   }
   if (wam->state().lifecycle == drivers::ArmLifecycle::Fault) {
-    fmt::print(stderr, "pd-remote: the arm faulted: {}\n", wam->state().fault);
-    return 1;
+    console::say(stderr, "pd-remote: the arm faulted: {}\n", wam->state().fault);
+    status = 1;
   }
-  return 0;
+  return status;
 }
+
+}  // namespace
+
+int main(int argc, char** argv) { return pd::console::run_main("pd-remote", run, argc, argv); }

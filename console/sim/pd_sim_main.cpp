@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "console/common/cli.h"
+#include "console/common/program.h"
 #include "console/display/console_keys.h"
 #include "console/display/hud.h"
 #include "console/display/window_display.h"
@@ -17,7 +18,9 @@
 #include "console/sim/rig_config.h"
 #include "console/sim/rig_sim.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   using namespace pd;
   sim::SimOptions o;
   bool help = false, print_config = false, window = false;
@@ -190,3 +193,7 @@ int main(int argc, char** argv) {
   fmt::print("wrote {} and {} frames in {}/frames\n", path, result->saved_frames.size(), o.out_dir);
   return 0;
 }
+
+}  // namespace
+
+int main(int argc, char** argv) { return pd::console::run_main("pd-sim", run, argc, argv); }

@@ -1,11 +1,12 @@
 #include "console/sim/rig_config.h"
 
 #include <cmath>
-#include <fstream>
 #include <numbers>
 #include <set>
 
 #include <fmt/format.h>
+
+#include "core/io/bounded_file.h"
 
 namespace pd::sim {
 namespace {
@@ -198,11 +199,12 @@ std::expected<RigConfig, std::string> rig_config_from_json(const nlohmann::json&
 }
 
 std::expected<RigConfig, std::string> load_rig_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return std::unexpected(fmt::format("{}: cannot open", path));
+  // The defaults print as under 1 KiB: a megabyte is no rig configuration.
+  auto text = io::read_bounded_file(path, size_t{1} << 20, "a rig configuration (JSON, as --print-config writes it)");
+  if (!text) return std::unexpected(text.error());
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    j = nlohmann::json::parse(*text);
   } catch (const nlohmann::json::parse_error& e) {
     return std::unexpected(fmt::format("{}: not valid JSON (byte {}): {}", path, e.byte, e.what()));
   }

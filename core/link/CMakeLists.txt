@@ -8,4 +8,4 @@ target_link_libraries(pd_link PUBLIC protobuf::libprotobuf pd_geometry pd_driver
 # and the sites build without a network stack in the way.
 pkg_check_modules(ZMQ REQUIRED IMPORTED_TARGET GLOBAL libzmq)
 add_library(pd_link_net STATIC zmq_link.cpp curve_keys.cpp)
-target_link_libraries(pd_link_net PUBLIC pd_link PRIVATE PkgConfig::ZMQ)
+target_link_libraries(pd_link_net PUBLIC pd_link PRIVATE PkgConfig::ZMQ pd_io)

@@ -4,14 +4,16 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include <fmt/format.h>
 #include <zmq.h>
+
+#include "core/io/bounded_file.h"
 
 namespace pd::link {
 namespace {
@@ -49,9 +51,14 @@ struct Line {
   std::string name, value;
 };
 
+// A key file is a few lines; a list of operators' keys a line each. 1 MiB is some twenty
+// thousand keys: anything larger is not a key file (/dev/zero, a folder, a video given by mistake).
+constexpr size_t kMaxKeyFile = size_t{1} << 20;
+
 std::expected<std::vector<Line>, std::string> read_lines(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) return std::unexpected(fmt::format("{}: cannot open", path));
+  auto text = io::read_bounded_file(path, kMaxKeyFile, "a key file");
+  if (!text) return std::unexpected(text.error());
+  std::istringstream f(*text);
   std::vector<Line> out;
   std::string raw;
   for (int n = 1; std::getline(f, raw); ++n) {
@@ -114,13 +121,24 @@ std::expected<void, std::string> write_keypair(const std::string& base, const Cu
 }
 
 std::expected<CurveKeyPair, std::string> read_keypair(const std::string& path) {
+  auto lines = read_lines(path);
+  if (!lines) return std::unexpected(lines.error());
+  // A .pub where the .key belongs (the two sit side by side) is the likely mistake: say so,
+  // rather than that others can read it, which a public key is meant to be.
+  const bool has_secret = std::any_of(lines->begin(), lines->end(), [](const Line& l) { return l.name == "secret-key"; });
+  const bool has_public = std::any_of(lines->begin(), lines->end(), [](const Line& l) { return l.name != "secret-key"; });
+  if (!has_secret && has_public) {
+    const std::string base = path.ends_with(".pub") ? path.substr(0, path.size() - 4) : std::string();
+    return std::unexpected(base.empty() ? fmt::format("{}: this is a public key, not a key pair: give the secret key, "
+                                                      "the .key file pd-diag keygen wrote beside its .pub",
+                                                      path)
+                                        : fmt::format("{}: this is a public key; give the secret key {}.key", path, base));
+  }
   struct stat st{};
   if (::stat(path.c_str(), &st) == 0 && (st.st_mode & 077))
     return std::unexpected(fmt::format("{}: others can read this secret key (mode {:o}): chmod 600 it, or make a new "
                                        "pair if it may have leaked",
                                        path, st.st_mode & 0777));
-  auto lines = read_lines(path);
-  if (!lines) return std::unexpected(lines.error());
   CurveKeyPair k;
   for (const auto& l : *lines) {
     std::string* slot = l.name == "public-key" ? &k.public_key : l.name == "secret-key" ? &k.secret_key : nullptr;

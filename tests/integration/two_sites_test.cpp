@@ -317,4 +317,23 @@ TEST_F(TwoSites, ARemoteKilledAndRestartedReloadsItsMapAndGetsItsConsoleBack) {
   EXPECT_EQ(c["model"]["refused"].get<int>(), 0);
 }
 
+// `link.losses` counts outages; the messages lost while the link stayed up are their own count,
+// `link.lost_messages` (issue 29: "0 losses" while 197 messages were lost).
+TEST_F(TwoSites, MessagesLostOnALinkThatStaysUpAreCountedApartFromOutages) {
+  auto ra = remote_args(20);
+  ra.insert(ra.end(), {"--loss", "0.05"});   // what the remote sends: frames, reports, model updates
+  Child remote(ra, dir / "remote.log");
+  ASSERT_TRUE(wait_for_text(dir / "remote.log", "listening on", 30s)) << read_file(dir / "remote.log");
+  Child console(console_args(5, (dir / "console").string()), dir / "console.log");
+  ASSERT_EQ(console.wait(120s), 0) << read_file(dir / "console.log");
+  remote.signal(SIGTERM);
+  EXPECT_EQ(remote.wait(30s), 0) << read_file(dir / "remote.log");
+  const auto c = nlohmann::json::parse(read_file(dir / "console" / "metrics.json"));
+  const auto& l = c["link"];
+  ASSERT_TRUE(l.contains("lost_messages")) << l.dump();
+  EXPECT_GT(l["lost_messages"].get<int>(), 0) << "5% of what the remote sent never arrived";
+  EXPECT_EQ(l["lost_messages"], l["gaps"]) << "the same count as the sequence gaps";
+  EXPECT_EQ(l["losses"].get<int>(), 0) << "the link never went down: no outage\n" << read_file(dir / "console.log");
+}
+
 }  // namespace

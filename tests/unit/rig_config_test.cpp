@@ -45,7 +45,7 @@ TEST(RigConfig, MistakesAreNamedByFileAndKey) {
 TEST(RigConfig, UnreadableFilesAreClearErrors) {
   auto missing = load_rig_config("/nonexistent/rig.json");
   ASSERT_FALSE(missing);
-  EXPECT_NE(missing.error().find("/nonexistent/rig.json: cannot open"), std::string::npos);
+  EXPECT_NE(missing.error().find("/nonexistent/rig.json: cannot read: No such file or directory"), std::string::npos);
 }
 
 }  // namespace

@@ -58,8 +58,8 @@ add_executable(pd-mockd mockd/pd_mockd_main.cpp)
 target_link_libraries(pd-mockd PRIVATE pd_cli pd_linux_backends pd_mocks)
 
 # pd-diag: the same tools on the real bus (SocketCAN) and on the simulated WAM.
-add_executable(pd-diag diag/pd_diag_main.cpp diag/diag_bus.cpp diag/can_tool.cpp diag/wam_tool.cpp
-  diag/hid_tool.cpp diag/diag_hid.cpp diag/camera_tool.cpp diag/keygen_tool.cpp)
+add_executable(pd-diag diag/pd_diag_main.cpp diag/diag_bus.cpp diag/can_tool.cpp diag/candump_decode.cpp diag/wam_tool.cpp
+  diag/hid_tool.cpp diag/diag_hid.cpp diag/camera_tool.cpp diag/keygen_tool.cpp diag/base_tool.cpp)
 target_link_libraries(pd-diag PRIVATE pd_cli pd_linux_backends pd_mocks pd_master_config pd_sim pd_calib pd_link_net pd_io)
 
 # The two sites as two programs over the network link (ZeroMQ, CURVE).

@@ -97,6 +97,8 @@ add_test(NAME pd_sim_writes_the_metrics_contract COMMAND bash ${CMAKE_CURRENT_SO
 # pd-diag can decode: a real pd-sim CAN log decodes line for line; garbage names its line.
 add_test(NAME pd_diag_decodes_a_pd_sim_can_log COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_can_decode_test.sh
   $<TARGET_FILE:pd-sim> $<TARGET_FILE:pd-diag>)
+add_test(NAME pd_diag_base_decodes_the_rmps_traffic COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_base_decode_test.sh
+  $<TARGET_FILE:pd-diag>)
 add_test(NAME pd_diag_wam_and_can_on_the_simulated_bus COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_wam_test.sh
   $<TARGET_FILE:pd-diag>)
 add_test(NAME pd_diag_hid_on_the_simulated_bench COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_diag_hid_test.sh

@@ -104,7 +104,7 @@ hid_outputs_and_configs_that_are_folders)
   ;;
 every_diag_command_answers_help)
   # Each tool and each command answers --help with its own usage, on stdout, exit 0.
-  for tc in "can decode" "can dump" "can send" "wam probe" "wam get" "wam set" "hid list" "hid descriptor" "hid dump" \
+  for tc in "base decode" "can decode" "can dump" "can send" "wam probe" "wam get" "wam set" "hid list" "hid descriptor" "hid dump" \
             "hid record" "hid replay" "camera list" "camera info" "camera grab" "camera calibrate" "camera handeye" \
             "camera udev-rule"; do
     read -r tool cmd <<<"$tc"
@@ -116,7 +116,7 @@ every_diag_command_answers_help)
     others=$(printf '%s\n' "$out" | grep "^  $tool " | grep -v "^  $tool $cmd\b")
     [[ -z $others ]] || fail "pd-diag $tool $cmd --help shows other commands too: $others"
   done
-  for tool in can wam hid camera keygen; do
+  for tool in can wam hid camera keygen base; do
     out=$("$diag" $tool --help 2>err.txt); rc=$?
     [[ $rc -eq 0 && ! -s err.txt ]] || fail "pd-diag $tool --help exited $rc: $(cat err.txt)"
     [[ $out == "usage: pd-diag $tool"* ]] || fail "pd-diag $tool --help: $out"

@@ -5,9 +5,9 @@
 #include <variant>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "console/common/cli.h"
+#include "console/diag/candump_decode.h"
 #include "console/diag/diag_bus.h"
 #include "console/diag/diag_tools.h"
 #include "drivers/wam/wam_driver.h"
@@ -24,70 +24,15 @@ int usage_error(const std::string& what) {
   return 2;
 }
 
-// The longest line a candump log can hold (a CAN FD frame with a long interface name and
-// candump -x's suffix is under 200 characters): past it, the input is not a log at all (a
-// binary file, /dev/zero), and reading on would only grow the line.
-constexpr size_t kMaxCandumpLine = 1024;
-
 int can_decode(bool json) {
-  std::string line;
-  uint64_t number = 0, bad = 0, fd = 0;
-  for (;;) {
-    line.clear();
-    int c;
-    while ((c = std::cin.get()) != EOF && c != '\n' && line.size() <= kMaxCandumpLine) line.push_back(static_cast<char>(c));
-    if (c == EOF && line.empty()) break;
-    ++number;
-    if (line.size() > kMaxCandumpLine) {
-      fmt::print(stderr, "pd-diag: line {}: longer than {} characters: the input is not a candump log; stopped\n",
-                 number, kMaxCandumpLine);
-      return 1;
-    }
-    if (line.empty()) continue;
-    // candump's own notes (DROPCOUNT) and comments go through as they are.
-    if (auto c = fw::candump_comment(line)) {
-      if (json) fmt::print("{}\n", nlohmann::json{{"comment", std::string(*c)}}.dump());
-      else fmt::print("{}\n", *c);
-      continue;
-    }
-    auto l = fw::parse_candump(line);
-    if (!l) {
-      ++bad;
-      fmt::print(stderr, "pd-diag: line {}: {}\n", number, l.error());
-      continue;
-    }
-    const double t = static_cast<double>(l->timestamp_us) * 1e-6;
-    if (l->fd) {
-      // A valid log line, but not the WAM's: the pucks speak classic CAN only.
-      ++fd;
-      const auto& d = *l->fd;
-      const std::string id = d.extended ? fmt::format("{:08X}", d.id) : fmt::format("{:03X}", d.id);
-      if (json)
-        fmt::print(R"({{"time":{:.6f},"interface":"{}","id":"{}","kind":"canfd","len":{},"brs":{},"esi":{},"puck":false}})"
-                   "\n", t, l->interface, id, d.len, (d.flags & fw::kCanFdBrs) != 0, (d.flags & fw::kCanFdEsi) != 0);
-      else
-        fmt::print("{:.6f} {} {}  CAN FD frame, {} bytes{}{}: not puck traffic (the pucks speak classic CAN)\n", t,
-                   l->interface, id, d.len, (d.flags & fw::kCanFdBrs) ? ", bit-rate switch" : "",
-                   (d.flags & fw::kCanFdEsi) ? ", error passive sender" : "");
-      continue;
-    }
-    auto m = fw::puck::describe(l->frame);
-    if (!m) {
-      ++bad;
-      fmt::print(stderr, "pd-diag: line {}: {}\n", number, m.error());
-      continue;
-    }
-    if (json) {
-      std::string obj = fw::puck::to_json(*m);
-      obj.insert(1, fmt::format(R"("time":{:.6f},"interface":"{}","id":"{:03X}",)", t, l->interface, l->frame.id));
-      fmt::print("{}\n", obj);
-    } else {
-      fmt::print("{:.6f} {} {:03X}  {}\n", t, l->interface, l->frame.id, fw::puck::to_text(*m));
-    }
-  }
-  if (fd) fmt::print(stderr, "pd-diag: {} CAN FD frames (not puck traffic)\n", fd);
-  if (bad) fmt::print(stderr, "pd-diag: {} of {} lines were not puck traffic\n", bad, number);
-  return bad ? 1 : 0;
+  return decode_candump_log(
+      std::cin, json,
+      [](const fw::CanFrame& f) -> std::expected<DecodedFrame, std::string> {
+        auto m = fw::puck::describe(f);
+        if (!m) return std::unexpected(m.error());
+        return DecodedFrame{fw::puck::to_text(*m), fw::puck::to_json(*m)};
+      },
+      "puck traffic", "the pucks speak classic CAN");
 }
 
 int64_t micros(Duration d) { return std::chrono::duration_cast<std::chrono::microseconds>(d).count(); }

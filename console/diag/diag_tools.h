@@ -11,6 +11,7 @@ int wam_tool(const std::vector<std::string>& args);
 int hid_tool(const std::vector<std::string>& args);
 int camera_tool(const std::vector<std::string>& args);
 int keygen_tool(const std::vector<std::string>& args);
+int base_tool(const std::vector<std::string>& args);
 
 constexpr const char* kCanUsage =
     "  can decode [--json]            candump log lines on stdin -> decoded puck traffic (from, to,\n"
@@ -67,5 +68,10 @@ constexpr const char* kKeygenUsage =
     "  keygen BASE [--force] [--print]\n"
     "                                 a CURVE key pair for the link: BASE.key (secret, mode 0600) and\n"
     "                                 BASE.pub (give it to the other site); --print: the public key\n";
+constexpr const char* kBaseUsage =
+    "  base decode [--json] [--model M]\n"
+    "                                 candump log lines of the Segway RMP's bus on stdin -> each message\n"
+    "                                 in SI units (pitch deg, wheel m/s, battery V, commands); M: rmp50,\n"
+    "                                 rmp100, rmp200 (default) or rmp400, whose scale factors apply\n";
 
 }  // namespace pd::diag

@@ -31,6 +31,7 @@ const Tool kTools[] = {
     {"hid", pd::diag::kHidUsage, pd::diag::kHidBackendHelp, "replay", pd::diag::hid_tool},
     {"camera", pd::diag::kCameraUsage, nullptr, nullptr, pd::diag::camera_tool},
     {"keygen", pd::diag::kKeygenUsage, nullptr, nullptr, pd::diag::keygen_tool},
+    {"base", pd::diag::kBaseUsage, nullptr, nullptr, pd::diag::base_tool},
 };
 
 // The part of a tool's usage for `command` (all of it when empty), or nothing when the tool
@@ -91,7 +92,7 @@ int run(int argc, char** argv) {
     }
     return t.run(rest);
   }
-  fmt::print(stderr, "pd-diag: '{}': unknown tool (can, wam, hid, camera or keygen; see pd-diag --help)\n", args[0]);
+  fmt::print(stderr, "pd-diag: '{}': unknown tool (can, wam, hid, camera, keygen or base; see pd-diag --help)\n", args[0]);
   return 2;
 }
 

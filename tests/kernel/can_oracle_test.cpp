@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <regex>
 #include <string>
@@ -37,7 +38,10 @@ std::vector<std::string> lines_of(const std::string& path) {
 }
 
 // The frames of a candump -L log, without the markers that told the script both recorders
-// were up (id 7FE); DROPCOUNT lines counted apart.
+// were up (extended id 1FFFFFFE: cangen's random standard ids can be any 11-bit id, 7FE too,
+// and a frame of them filtered out as a marker was once a flake); DROPCOUNT lines counted apart.
+constexpr uint32_t kMarkerId = 0x1FFFFFFE;
+
 struct Recording {
   std::vector<fw::CandumpLine> frames;
   std::vector<std::string> dropcounts;
@@ -57,7 +61,7 @@ Recording read_log(const std::string& path) {
       r.unparsed.push_back(l + " (" + p.error() + ")");
       continue;
     }
-    if (!p->fd && !p->frame.extended && p->frame.id == 0x7FE) continue;
+    if (!p->fd && p->frame.extended && p->frame.id == kMarkerId) continue;
     r.frames.push_back(*p);
   }
   return r;
@@ -65,8 +69,8 @@ Recording read_log(const std::string& path) {
 
 // Waits until both recorders have written the marker: both sockets are bound.
 const char* kBothUp =
-    "i=0; until grep -q ' 7FE#' /tmp/o_a.log 2>/dev/null && grep -q ' 7FE#' /tmp/o_b.log 2>/dev/null; do "
-    "  i=$((i+1)); [ $i -le 150 ] || exit 10; /tools/cansend vcan0 7FE#01 || exit 10; sleep 0.1; "
+    "i=0; until grep -q ' 1FFFFFFE#' /tmp/o_a.log 2>/dev/null && grep -q ' 1FFFFFFE#' /tmp/o_b.log 2>/dev/null; do "
+    "  i=$((i+1)); [ $i -le 150 ] || exit 10; /tools/cansend vcan0 1FFFFFFE#01 || exit 10; sleep 0.1; "
     "done; ";
 
 TEST(CanUtilsOracle, CandumpAndPdDiagRecordTheSameCangenTrafficLineForLine) {
@@ -154,11 +158,21 @@ BurstAccount account(const Recording& r) {
   return a;
 }
 
-void expect_recorded_in_words_of_candump(const BurstAccount& a) {
-  EXPECT_EQ(a.backwards, 0u) << "stamps that went back";
-  EXPECT_EQ(a.out_of_order, 0u);
-  EXPECT_TRUE(a.not_candumps_words.empty()) << "not candump -d's words: " << a.not_candumps_words.front();
-  EXPECT_EQ(a.dropped, a.total) << "the lines' counts add up to the last total";
+// Each recorder's log (candump's in /tmp/o_a.log, pd-diag's in /tmp/o_b.log), read, accounted
+// and held to what every recording must be: all lines parse, no stamp back, counters in order,
+// DROPCOUNT lines in candump's words that add up; then `check` for the test's own figures.
+void for_each_recorder(const std::function<void(const char* who, const BurstAccount&)>& check) {
+  for (const char* who : {"candump", "pd-diag"}) {
+    SCOPED_TRACE(who);
+    const Recording r = read_log(who == std::string("candump") ? "/tmp/o_a.log" : "/tmp/o_b.log");
+    EXPECT_TRUE(r.unparsed.empty()) << r.unparsed.front();
+    const BurstAccount a = account(r);
+    EXPECT_EQ(a.backwards, 0u) << "stamps that went back";
+    EXPECT_EQ(a.out_of_order, 0u);
+    EXPECT_TRUE(a.not_candumps_words.empty()) << "not candump -d's words: " << a.not_candumps_words.front();
+    EXPECT_EQ(a.dropped, a.total) << "the lines' counts add up to the last total";
+    check(who, a);
+  }
 }
 
 // 100,000 frames as fast as cangen sends them, into receive queues big enough for all of them
@@ -176,17 +190,12 @@ TEST(CanUtilsOracle, ABurstOf100000FramesIsRecordedWholeWithStampsThatNeverGoBac
       "  i=$((i+1)); [ $i -le 1200 ] || exit 13; [ $((i % 10)) -ne 1 ] || /tools/cansend vcan0 7FF#03; sleep 0.1; done; "
       "kill -INT $c $d; wait $c; wait $d || exit 14";
   ASSERT_EQ(run(script), 0) << "the burst script failed at that step";
-  for (const char* who : {"candump", "pd-diag"}) {
-    SCOPED_TRACE(who);
-    const Recording r = read_log(who == std::string("candump") ? "/tmp/o_a.log" : "/tmp/o_b.log");
-    EXPECT_TRUE(r.unparsed.empty()) << r.unparsed.front();
-    const BurstAccount a = account(r);
-    expect_recorded_in_words_of_candump(a);
+  for_each_recorder([](const char* who, const BurstAccount& a) {
     EXPECT_EQ(a.printed_123, 100000u) << a.total << " dropped";
     EXPECT_EQ(a.lines, 0u) << "drops despite a queue for all of them";
     std::printf("%s: %llu of 100000 frames recorded, %llu stamps back\n", who,
                 static_cast<unsigned long long>(a.printed_123), static_cast<unsigned long long>(a.backwards));
-  }
+  });
   for (const auto& l : lines_of("/tmp/o_b.err")) EXPECT_EQ(l.find("granted"), std::string::npos) << l;
 }
 
@@ -205,17 +214,12 @@ TEST(CanUtilsOracle, FramesTheKernelDropsAreCountedAndShownAsCandumpShowsThem) {
       "  i=$((i+1)); [ $i -le 600 ] || exit 13; /tools/cansend vcan0 7FF#03; sleep 0.1; done; "
       "kill -INT $c $d; wait $c; wait $d || exit 14";
   ASSERT_EQ(run(script), 0) << "the script failed at that step";
-  for (const char* who : {"candump", "pd-diag"}) {
-    SCOPED_TRACE(who);
-    const Recording r = read_log(who == std::string("candump") ? "/tmp/o_a.log" : "/tmp/o_b.log");
-    EXPECT_TRUE(r.unparsed.empty()) << r.unparsed.front();
-    const BurstAccount a = account(r);
-    expect_recorded_in_words_of_candump(a);
+  for_each_recorder([](const char* who, const BurstAccount& a) {
     EXPECT_GT(a.lines, 0u) << "the kernel must have dropped frames while the recorder was stopped";
     EXPECT_EQ(a.printed + a.total, 5000u) << a.printed << " frames printed, " << a.total << " dropped";
     std::printf("%s: %llu of 5000 frames printed, %llu dropped and reported\n", who,
                 static_cast<unsigned long long>(a.printed), static_cast<unsigned long long>(a.total));
-  }
+  });
   // candump -d's DROPCOUNT lines pass through `pd-diag can decode` as they are.
   ASSERT_EQ(run("grep DROPCOUNT /tmp/o_a.log > /tmp/o_drops.txt; "
                 "/tools/pd-diag can decode < /tmp/o_a.log 2>/dev/null | grep DROPCOUNT > /tmp/o_drops_dec.txt; true"),
@@ -246,22 +250,22 @@ TEST(CanUtilsOracle, CansendAndPdDiagCanSendAgreeOnEveryFormCansendSendsAsWritte
     // Each tool's frame, recorded by candump; the exit status of each.
     const std::string script =
         "rm -f /tmp/o_s.log; /tools/candump -L vcan0 > /tmp/o_s.log & c=$!; "
-        "i=0; until grep -q ' 7FE#' /tmp/o_s.log 2>/dev/null; do i=$((i+1)); [ $i -le 150 ] || exit 10; "
-        "  /tools/cansend vcan0 7FE#01; sleep 0.1; done; "
-        "/tools/cansend vcan0 '" + t + "' > /dev/null 2>&1; echo $? > /tmp/o_rc1; /tools/cansend vcan0 7FE#02; "
+        "i=0; until grep -q ' 1FFFFFFE#' /tmp/o_s.log 2>/dev/null; do i=$((i+1)); [ $i -le 150 ] || exit 10; "
+        "  /tools/cansend vcan0 1FFFFFFE#01; sleep 0.1; done; "
+        "/tools/cansend vcan0 '" + t + "' > /dev/null 2>&1; echo $? > /tmp/o_rc1; /tools/cansend vcan0 1FFFFFFE#02; "
         "/tools/pd-diag can send --bus socketcan:vcan0 '" + t + "' > /dev/null 2> /tmp/o_err; echo $? > /tmp/o_rc2; "
-        "/tools/cansend vcan0 7FE#03; "
-        "i=0; until grep -q ' 7FE#03' /tmp/o_s.log; do i=$((i+1)); [ $i -le 100 ] || exit 11; sleep 0.1; done; "
+        "/tools/cansend vcan0 1FFFFFFE#03; "
+        "i=0; until grep -q ' 1FFFFFFE#03' /tmp/o_s.log; do i=$((i+1)); [ $i -le 100 ] || exit 11; sleep 0.1; done; "
         "kill -INT $c; wait $c";
     ASSERT_EQ(run(script), 0);
     const int rc_cansend = std::stoi(lines_of("/tmp/o_rc1").at(0)), rc_pd = std::stoi(lines_of("/tmp/o_rc2").at(0));
-    // What each sent: the frames between the markers 7FE#01, 7FE#02 and 7FE#03.
+    // What each sent: the frames between the markers 1FFFFFFE#01, #02 and #03.
     std::vector<std::string> by_cansend, by_pd;
     int section = 0;
     for (const auto& l : lines_of("/tmp/o_s.log")) {
       auto p = fw::parse_candump(l);
       ASSERT_TRUE(p) << "candump wrote a line pd-diag cannot read: " << l << ": " << p.error();
-      if (!p->fd && p->frame.id == 0x7FE && !p->frame.extended && p->frame.len == 1) {
+      if (!p->fd && p->frame.id == kMarkerId && p->frame.extended && p->frame.len == 1) {
         section = p->frame.data[0];
         continue;
       }

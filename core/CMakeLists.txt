@@ -91,5 +91,5 @@ add_library(pd_carve_follower STATIC carve/map_follower.cpp)
 target_link_libraries(pd_carve_follower PUBLIC pd_carve pd_recon)
 
 # The remote site's model (reconstruction and carving) in the form the link carries.
-add_library(pd_remote_model STATIC site/remote_model.cpp)
-target_link_libraries(pd_remote_model PUBLIC pd_site pd_carve_follower)
+add_library(pd_remote_model STATIC site/remote_model.cpp site/map_keeper.cpp)
+target_link_libraries(pd_remote_model PUBLIC pd_site pd_carve_follower pd_store)

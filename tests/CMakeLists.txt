@@ -177,6 +177,15 @@ set_tests_properties(fuzz_frames_candump_wam_driver_hid_and_link PROPERTIES TIME
 
 set(PD_TEST_LIBS pd_recon)
 pd_test(recon_test unit/recon_test.cpp)
+set(PD_TEST_LIBS pd_remote_model)
+pd_test(map_keeper_test unit/map_keeper_test.cpp)
+add_executable(map_check support/map_check.cpp)
+target_link_libraries(map_check PRIVATE pd_recon pd_store)
+# pd-remote killed at 50 random moments while it stores keyframes: none reported stored is lost.
+add_test(NAME remote_kill_loses_no_stored_keyframe
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/remote_kill_test.py ${CMAKE_BINARY_DIR}/bin
+    $<TARGET_FILE:map_check> ${CMAKE_BINARY_DIR}/remote-kill-test --kills 50)
+set_tests_properties(remote_kill_loses_no_stored_keyframe PROPERTIES TIMEOUT 900 COST 3000)
 # The mock camera along the standard motion, for the reconstruction's test and bench.
 add_library(pd_test_motion_camera STATIC support/standard_motion_camera.cpp)
 target_link_libraries(pd_test_motion_camera PUBLIC pd_sim)

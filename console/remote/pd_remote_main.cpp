@@ -3,9 +3,10 @@
 // The rig is the mock one (the camera carrier on simulated pucks, the mock camera, on the
 // real clock), or with --can and --camera the real one: the WAM on SocketCAN and the elbow
 // camera on V4L2. The reconstruction runs on the camera's frames and its model goes
-// to the console; with --map the map (keyframes, their images, the points) is saved as it
-// grows and loaded back when pd-remote starts again.
-//   pd-remote --key remote.key --allow console.pub [--listen tcp://*:5570] [--map FILE] [--duration S]
+// to the console; with --map the map (the points and the keyframes) is saved as it grows and
+// loaded back when pd-remote starts again, the keyframes' images in a keyframe store beside it
+// (FILE.keyframes/, or --keyframes DIR): each written once, as soon as the mapper takes it.
+//   pd-remote --key remote.key --allow console.pub [--listen tcp://*:5570] [--map FILE [--keyframes DIR]] [--duration S]
 //             [--can can0 --arm wam4|wam7 --camera /dev/video0]
 #include <unistd.h>
 
@@ -19,6 +20,7 @@
 #include <thread>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "console/common/cli.h"
 #include "console/common/heap_tuning.h"
@@ -29,6 +31,7 @@
 #include "console/remote/wam_rig.h"
 #include "console/sim/rig_config.h"
 #include "core/render/egl_context.h"
+#include "core/site/map_keeper.h"
 #include "core/site/remote_site.h"
 
 namespace {
@@ -46,29 +49,6 @@ struct JoinOnExit {
   }
 };
 
-// The map must go where --map says, found out at the start rather than at the first save
-// seconds later: a file, not a folder, in a folder that exists and takes new files (each save
-// writes FILE.tmp beside it, then renames it over FILE).
-std::expected<void, std::string> check_map_path(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::is_directory(fs::status(path, ec))) {
-    std::string folder = path;
-    while (folder.size() > 1 && folder.back() == '/') folder.pop_back();
-    return std::unexpected(fmt::format("{}: is a folder: give the map's file, e.g. {}/remote.map", path, folder));
-  }
-  const fs::path folder = fs::absolute(path, ec).parent_path();
-  const auto folder_status = fs::status(folder, ec);
-  if (!fs::exists(folder_status))
-    return std::unexpected(fmt::format("{}: the folder {} does not exist (create it first)", path, folder.string()));
-  if (!fs::is_directory(folder_status))
-    return std::unexpected(fmt::format("{}: {} is a file, not a folder", path, folder.string()));
-  if (::access(folder.c_str(), W_OK | X_OK) != 0)
-    return std::unexpected(fmt::format("{}: the folder {} is not writable (each save writes {}.tmp there)", path,
-                                       folder.string(), fs::path(path).filename().string()));
-  return {};
-}
-
 int run(int argc, char** argv) {
   using namespace pd;
   // This process drives the arm: its own output must never end it (see console::say).
@@ -79,9 +59,10 @@ int run(int argc, char** argv) {
   double duration = 0, clock_offset = 0, status_every = 2.0;
   int width = 640, height = 480;
   uint64_t seed = 1;
-  std::string trace_path, map_path;
+  std::string trace_path;
+  site::MapKeeperConfig keep;
+  double keyframe_memory_mb = 64;
   remote::WamRigOptions real;
-  double save_every = 5;
   bool help = false;
   std::vector<cli::Flag> flags = console::link_flags(lf, link::LinkRole::Remote);
   flags.insert(flags.end(), {
@@ -91,8 +72,13 @@ int run(int argc, char** argv) {
       cli::number_flag("duration", "seconds to run (default 0: until SIGINT or SIGTERM)", duration, 0, 1e7),
       cli::number_flag("clock-offset", "seconds this site's clock reads ahead (to test the clock sync)", clock_offset, -1e6, 1e6),
       cli::number_flag("status-every", "seconds between status lines on stderr (0: none; default 2)", status_every, 0, 3600),
-      cli::text_flag("map", "the map file: loaded at start when it exists, saved as the map grows and at exit", map_path),
-      cli::number_flag("save-every", "seconds between saves of a changed map (default 5)", save_every, 0.5, 3600),
+      cli::text_flag("map", "the map file: loaded at start when it exists, saved as the map grows and at exit", keep.map_path),
+      cli::text_flag("keyframes", "with --map: the keyframe store, a folder (default: the map's file name + .keyframes); "
+                     "each keyframe's image is written there once, as soon as the mapper takes it", keep.keyframe_dir),
+      cli::number_flag("keyframe-memory", "MB of keyframe images the store keeps decoded in memory (default 64)",
+                       keyframe_memory_mb, 1, 1 << 20),
+      cli::number_flag("save-every", "seconds between saves of a map that changed with no new keyframe (default 5; a "
+                       "new keyframe is saved at once)", keep.save_every_s, 0.1, 3600),
       cli::text_flag("can", "the real WAM on this SocketCAN interface (with --camera; default: the mock rig)",
                      real.can_interface),
       {"arm", true, "the real arm: wam4 (default) or wam7", [&](const std::string& v) -> std::expected<void, std::string> {
@@ -134,9 +120,19 @@ int run(int argc, char** argv) {
     console::say(stderr, "pd-remote: {}\n", net.error());
     return 2;
   }
+  const std::string& map_path = keep.map_path;
+  keep.keyframe_memory_bytes = static_cast<size_t>(keyframe_memory_mb * (1 << 20));
+  if (!keep.keyframe_dir.empty() && map_path.empty()) {
+    console::say(stderr, "pd-remote: --keyframes: needs --map (the map file names the store's keyframes)\n");
+    return 2;
+  }
   if (!map_path.empty()) {
-    if (auto r = check_map_path(map_path); !r) {
+    if (auto r = site::check_map_path(map_path); !r) {
       console::say(stderr, "pd-remote: --map: {}\n", r.error());
+      return 2;
+    }
+    if (auto r = keep.Check(); !r) {
+      console::say(stderr, "pd-remote: --keyframes: {}\n", r.error());
       return 2;
     }
   }
@@ -215,20 +211,29 @@ int run(int argc, char** argv) {
   // The reconstruction on every frame, with the arm's idea of the camera pose (on the mock
   // rig with the arm's kinematic errors, as pd-sim has them); its model goes to the console.
   std::unique_ptr<site::RemoteModel> model;
+  std::unique_ptr<site::MapKeeper> keeper;
   sim::NoisyKinematics noisy(rig.kinematic_noise, seed);
   if (rig.recon_enabled) {
     model = std::make_unique<site::RemoteModel>(sim::remote_model_config(rig, camera));
-    std::error_code ec;
-    if (!map_path.empty() && std::filesystem::exists(map_path, ec)) {
-      // A map that does not read is kept as it is, and nothing starts on top of it: saving
-      // over it would lose what it holds.
-      if (auto r = model->load(map_path); !r) {
-        console::say(stderr, "pd-remote: --map: {} (move it aside to start a new map)\n", r.error());
+    if (!map_path.empty()) {
+      auto k = site::MapKeeper::open(keep, *model);
+      if (!k) {
+        console::say(stderr, "pd-remote: --keyframes: {}\n", k.error());
         return 1;
       }
-      const auto snap = model->reconstruction().snapshot();
-      console::say(stderr, "pd-remote: loaded {}: {} keyframes, {} points\n", map_path, snap->keyframes.size(),
-                   snap->points.size());
+      keeper = std::move(*k);
+      // A map that does not read is kept as it is, and nothing starts on top of it: saving
+      // over it would lose what it holds.
+      auto loaded = keeper->load();
+      if (!loaded) {
+        console::say(stderr, "pd-remote: --map: {} (move it aside to start a new map)\n", loaded.error());
+        return 1;
+      }
+      if (*loaded) {
+        const auto snap = model->reconstruction().snapshot();
+        console::say(stderr, "pd-remote: loaded {}: {} keyframes, {} points (keyframe images in {})\n", map_path,
+                     snap->keyframes.size(), snap->points.size(), keep.keyframes());
+      }
     }
     remote.set_frame_observer([&](const drivers::Frame& f, const geo::Pose& T_kinematic) {
       const cv::Mat rgb(f.image.height, f.image.width, f.image.channels == 3 ? CV_8UC3 : CV_8UC1,
@@ -309,34 +314,33 @@ int run(int argc, char** argv) {
   }); });
   JoinOnExit join_control{control, nullptr};
 
-  // The map saved when it changed, on its own thread: writing every keyframe's image takes
-  // a while, and the camera must not wait for it. Each save replaces the file atomically.
+  // The map kept on its own thread: a new keyframe's image goes to the store, and the map file
+  // naming it is rewritten, as soon as the mapper has taken it; the camera never waits for it.
   std::mutex save_mutex;
   std::condition_variable save_cv;
   std::atomic<uint64_t> saves{0}, save_failures{0};
-  auto save_map = [&](uint64_t& saved_version) {
-    // What this snapshot holds the file holds too (a save takes the map as it is then, and
-    // keyframes are never taken out), so the line below never claims more than is on disk.
-    const auto before = model->reconstruction().snapshot();
-    if (before->version == saved_version) return true;
-    if (auto r = model->save(map_path); !r) {
+  auto said = [&](const std::expected<site::KeeperSave, std::string>& r) {
+    if (!r) {
       ++save_failures;
-      console::say(stderr, "pd-remote: saving the map: {} (the last save stays as it was)\n", r.error());
+      console::say(stderr, "pd-remote: saving the map: {} (the last save stays as it was; retried)\n", r.error());
       return false;
     }
-    saved_version = before->version;
+    if (!r->written) return true;
     ++saves;
-    // Said only once it is on disk: what this line counts survives a crash from now on.
-    console::say(stderr, "pd-remote: map saved to {}: {} keyframes, {} points\n", map_path, before->keyframes.size(),
-                 before->points.size());
+    // Said only once on disk: what this line counts survives a crash from now on.
+    if (!r->stored.empty())
+      console::say(stderr, "pd-remote: keyframes stored: {} (in {}); map saved to {}: {} keyframes, {} points\n",
+                   fmt::join(r->stored, " "), keep.keyframes(), map_path, r->keyframes, r->points);
+    else
+      console::say(stderr, "pd-remote: map saved to {}: {} keyframes, {} points\n", map_path, r->keyframes, r->points);
     return true;
   };
-  uint64_t saved_version = model ? model->reconstruction().snapshot()->version : 0;
   std::thread saver;
-  if (model && !map_path.empty()) {
+  if (keeper) {
     saver = std::thread([&] { guarded("saving the map", [&] {
       std::unique_lock lock(save_mutex);
-      while (!save_cv.wait_for(lock, from_seconds(save_every), [] { return g_stop.load(); })) save_map(saved_version);
+      while (!save_cv.wait_for(lock, std::chrono::milliseconds(100), [] { return g_stop.load(); }))
+        if (auto r = keeper->tick(std::chrono::steady_clock::now())) said(*r);
     }); });
   }
   JoinOnExit join_saver{saver, [&] {
@@ -386,9 +390,9 @@ int run(int argc, char** argv) {
     saver.join();
   }
   bool last_save_ok = true;
-  if (model && !map_path.empty()) {
+  if (keeper) {
     model->reconstruction().wait_idle();   // the last keyframes mapped, then saved
-    last_save_ok = save_map(saved_version);
+    last_save_ok = said(keeper->finish());
   }
   const bool trace_ok = !trace || trace->close();
   const auto s = (*link)->status();

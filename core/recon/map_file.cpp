@@ -42,8 +42,34 @@ std::optional<PngHeader> png_header(const std::vector<uint8_t>& b) {
   if (!var##_r) return std::unexpected(where + var##_r.error());       \
   auto var = *var##_r
 
-std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const std::string& where) {
+// An image's bytes check against the size the file gives it before they are decoded.
+std::expected<void, std::string> set_image(KeyframeImage& img, cv::Mat decoded, int w, int h) {
+  if (decoded.empty() || decoded.cols != w || decoded.rows != h || decoded.depth() != CV_8U ||
+      (decoded.channels() != 1 && decoded.channels() != 3))
+    return std::unexpected(fmt::format("the image does not decode as {}x{} 8-bit", w, h));
+  img.rgb = std::move(decoded);
+  if (img.rgb.channels() == 3)
+    cv::cvtColor(img.rgb, img.grey, cv::COLOR_RGB2GRAY);
+  else
+    img.grey = img.rgb;
+  return {};
+}
+
+constexpr uint8_t kImagesEmbedded = 1, kImagesInStore = 0;
+
+std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, uint32_t version, const KeyframeImages* source,
+                                      const std::string& where) {
   Reader r(bytes, 0);
+  uint8_t images = kImagesEmbedded;
+  if (version >= 2) {
+    PD_TRY(where_images, r.get<uint8_t>("where the images are"));
+    if (where_images != kImagesEmbedded && where_images != kImagesInStore)
+      return std::unexpected(fmt::format("{}image placement {} is neither 0 (a keyframe store) nor 1 (in the file)",
+                                         where, where_images));
+    if (where_images == kImagesInStore && (!source || !source->fetch))
+      return std::unexpected(fmt::format("{}its keyframe images are in a keyframe store, and none was given", where));
+    images = where_images;
+  }
   PD_TRY(sequence, r.get<uint64_t>("the event sequence"));
   PD_TRY(nk, r.get_count("keyframes", 8));
   std::vector<Keyframe> keyframes;
@@ -106,20 +132,21 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
       PD_TRY(p, r.get<uint32_t>("a feature's point"));
       kf.point_of[i] = p;
     }
-    PD_TRY(png, r.get_bytes("the keyframe image"));
-    const auto ihdr = png_header(png);
-    if (!ihdr || ihdr->width != static_cast<uint32_t>(w) || ihdr->height != static_cast<uint32_t>(h) || ihdr->depth != 8 ||
-        (ihdr->colour != 0 && ihdr->colour != 2))
-      return std::unexpected(fmt::format("{}keyframe {}: the image is not an 8-bit grey or RGB {}x{} PNG", where, id, w, h));
-    img->rgb = cv::imdecode(png, cv::IMREAD_UNCHANGED);
-    if (img->rgb.empty() || img->rgb.cols != w || img->rgb.rows != h || img->rgb.depth() != CV_8U ||
-        (img->rgb.channels() != 1 && img->rgb.channels() != 3))
-      return std::unexpected(fmt::format("{}keyframe {}: the image does not decode as {}x{} 8-bit", where, id, w, h));
-    if (img->rgb.channels() == 3) {
-      cv::cvtColor(img->rgb, img->rgb, cv::COLOR_BGR2RGB);
-      cv::cvtColor(img->rgb, img->grey, cv::COLOR_RGB2GRAY);
+    if (images == kImagesEmbedded) {
+      PD_TRY(png, r.get_bytes("the keyframe image"));
+      const auto ihdr = png_header(png);
+      if (!ihdr || ihdr->width != static_cast<uint32_t>(w) || ihdr->height != static_cast<uint32_t>(h) ||
+          ihdr->depth != 8 || (ihdr->colour != 0 && ihdr->colour != 2))
+        return std::unexpected(fmt::format("{}keyframe {}: the image is not an 8-bit grey or RGB {}x{} PNG", where, id, w, h));
+      cv::Mat decoded = cv::imdecode(png, cv::IMREAD_UNCHANGED);
+      if (!decoded.empty() && decoded.channels() == 3) cv::cvtColor(decoded, decoded, cv::COLOR_BGR2RGB);
+      if (auto set = set_image(*img, std::move(decoded), w, h); !set)
+        return std::unexpected(fmt::format("{}keyframe {}: {}", where, id, set.error()));
     } else {
-      img->grey = img->rgb;
+      auto fetched = source->fetch(id);
+      if (!fetched) return std::unexpected(fmt::format("{}keyframe {}: {}", where, id, fetched.error()));
+      if (auto set = set_image(*img, std::move(*fetched), w, h); !set)
+        return std::unexpected(fmt::format("{}keyframe {}: the store's image: {}", where, id, set.error()));
     }
     kf.image = std::move(img);
     keyframes.push_back(std::move(kf));
@@ -169,8 +196,9 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, const s
 
 }  // namespace
 
-std::expected<void, std::string> write_map(const Map& map, const std::string& path) {
+std::expected<void, std::string> write_map(const Map& map, const std::string& path, const KeyframeImages* images) {
   Writer w;
+  w.put(images ? kImagesInStore : kImagesEmbedded);
   w.put(map.last_sequence());
   w.put(static_cast<uint32_t>(map.keyframes().size()));
   for (const auto& kf : map.keyframes()) {
@@ -195,6 +223,12 @@ std::expected<void, std::string> write_map(const Map& map, const std::string& pa
       w.put(f.descriptors[i]);
       w.put(static_cast<int32_t>(f.octave[i]));
       w.put(kf.point_of[i]);
+    }
+    if (images) {
+      if (!images->keep) return std::unexpected(fmt::format("{}: no keyframe store to keep the images in", path));
+      if (auto kept = images->keep(kf); !kept)
+        return std::unexpected(fmt::format("{}: keyframe {}: {} (the file was not written)", path, img.id, kept.error()));
+      continue;
     }
     std::vector<uint8_t> png;
     cv::Mat bgr;
@@ -221,10 +255,11 @@ std::expected<void, std::string> write_map(const Map& map, const std::string& pa
   return store::write_checked_file(path, kMagic, kMapFormatVersion, w.bytes);
 }
 
-std::expected<Map, std::string> read_map(const std::string& path) {
-  const auto bytes = store::read_checked_file(path, kMagic, kMapFormatVersion, "PD map");
+std::expected<Map, std::string> read_map(const std::string& path, const KeyframeImages* images) {
+  uint32_t version = 0;
+  const auto bytes = store::read_checked_file(path, kMagic, 1, kMapFormatVersion, "PD map", &version);
   if (!bytes) return std::unexpected(bytes.error());
-  return parse(*bytes, path + ": ");
+  return parse(*bytes, version, images, path + ": ");
 }
 
 }  // namespace pd::recon

@@ -206,15 +206,15 @@ std::vector<MappingStats> Reconstruction::mapping_stats() const {
   return {stats_.begin(), stats_.end()};
 }
 
-std::expected<void, std::string> Reconstruction::save(const std::string& path) const {
+std::expected<void, std::string> Reconstruction::save(const std::string& path, const KeyframeImages* images) const {
   ++map_wanted_;
   std::lock_guard lock(map_mutex_);
   --map_wanted_;
-  return write_map(map_, path);
+  return write_map(map_, path, images);
 }
 
-std::expected<void, std::string> Reconstruction::load(const std::string& path) {
-  auto m = read_map(path);   // parsed and checked whole before anything changes
+std::expected<void, std::string> Reconstruction::load(const std::string& path, const KeyframeImages* images) {
+  auto m = read_map(path, images);   // parsed and checked whole before anything changes
   if (!m) return std::unexpected(m.error());
   ++map_wanted_;
   std::lock_guard lock(map_mutex_);

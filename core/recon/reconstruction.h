@@ -13,6 +13,7 @@
 #include <string>
 #include <thread>
 
+#include "core/recon/map_file.h"
 #include "core/recon/mapper.h"
 #include "core/recon/tracker.h"
 
@@ -57,11 +58,12 @@ class Reconstruction {
   std::vector<MappingStats> mapping_stats() const;
 
   // Writes the map durably (temporary file, fsync, rename); a global adjustment in progress
-  // stops for it.
-  std::expected<void, std::string> save(const std::string& path) const;
+  // stops for it. With `images`, the keyframes' images go to its keep (under the map's lock,
+  // so the file never names an image that is not kept) and the file names them by id.
+  std::expected<void, std::string> save(const std::string& path, const KeyframeImages* images = nullptr) const;
   // Replaces the map with the file's; on any error the current map stays as it was. A
   // keyframe made from the old map and not yet mapped is dropped (its point ids are the old map's).
-  std::expected<void, std::string> load(const std::string& path);
+  std::expected<void, std::string> load(const std::string& path, const KeyframeImages* images = nullptr);
 
  private:
   struct Pending {

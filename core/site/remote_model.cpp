@@ -48,8 +48,8 @@ std::shared_ptr<const ModelContent> RemoteModel::content() {
   return content_;
 }
 
-std::expected<void, std::string> RemoteModel::load(const std::string& path) {
-  if (auto r = recon_.load(path); !r) return r;
+std::expected<void, std::string> RemoteModel::load(const std::string& path, const recon::KeyframeImages* images) {
+  if (auto r = recon_.load(path, images); !r) return r;
   follow();   // the load's reset event: the carving starts again from the loaded map
   return {};
 }

@@ -33,8 +33,11 @@ class RemoteModel {
   std::shared_ptr<const ModelContent> content();
 
   // A map written earlier (its keyframes, their images and the points): replaces the model.
-  std::expected<void, std::string> load(const std::string& path);
-  std::expected<void, std::string> save(const std::string& path) const { return recon_.save(path); }
+  // With `images`, the keyframes' images are in a keyframe store (see recon::KeyframeImages).
+  std::expected<void, std::string> load(const std::string& path, const recon::KeyframeImages* images = nullptr);
+  std::expected<void, std::string> save(const std::string& path, const recon::KeyframeImages* images = nullptr) const {
+    return recon_.save(path, images);
+  }
 
   recon::Reconstruction& reconstruction() { return recon_; }
   const carve::MapFollower& carving() const { return carving_; }

@@ -73,6 +73,12 @@ std::expected<void, std::string> write_checked_file(const std::string& path, con
 
 std::expected<std::vector<uint8_t>, std::string> read_checked_file(const std::string& path, const Magic& magic,
                                                                    uint32_t version, const char* what) {
+  return read_checked_file(path, magic, version, version, what, nullptr);
+}
+
+std::expected<std::vector<uint8_t>, std::string> read_checked_file(const std::string& path, const Magic& magic,
+                                                                   uint32_t oldest, uint32_t newest, const char* what,
+                                                                   uint32_t* version_read) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::unexpected(fmt::format("{}: cannot open", path));
   std::vector<uint8_t> header(kHeader);
@@ -83,8 +89,12 @@ std::expected<std::vector<uint8_t>, std::string> read_checked_file(const std::st
   std::memcpy(&file_version, header.data() + 8, 4);
   std::memcpy(&n, header.data() + 12, 8);
   std::memcpy(&crc, header.data() + 20, 4);
-  if (file_version != version)
-    return std::unexpected(fmt::format("{}: format version {}; this build reads version {}", path, file_version, version));
+  if (file_version < oldest || file_version > newest)
+    return std::unexpected(oldest == newest
+                               ? fmt::format("{}: format version {}; this build reads version {}", path, file_version, newest)
+                               : fmt::format("{}: format version {}; this build reads versions {} to {}", path,
+                                             file_version, oldest, newest));
+  if (version_read) *version_read = file_version;
   std::error_code ec;
   const uint64_t size = std::filesystem::file_size(path, ec);
   if (ec || size < kHeader || size - kHeader != n)

@@ -19,6 +19,10 @@ std::expected<void, std::string> write_checked_file(const std::string& path, con
 // `what` names the kind of file in errors ("PD map").
 std::expected<std::vector<uint8_t>, std::string> read_checked_file(const std::string& path, const Magic& magic,
                                                                    uint32_t version, const char* what);
+// Any version from `oldest` to `newest`; the one read goes to *version_read.
+std::expected<std::vector<uint8_t>, std::string> read_checked_file(const std::string& path, const Magic& magic,
+                                                                   uint32_t oldest, uint32_t newest, const char* what,
+                                                                   uint32_t* version_read);
 // The same durability for a folder's entries: after a rename or an unlink in it.
 std::expected<void, std::string> sync_folder(const std::string& dir);
 

@@ -239,6 +239,29 @@ void KeyframeStore::hold(const std::shared_ptr<const StoredKeyframe>& k) {
   }
 }
 
+std::expected<void, std::string> KeyframeStore::set_aside(uint32_t id, const std::string& suffix) {
+  auto it = entries_.find(id);
+  if (it == entries_.end()) return std::unexpected(fmt::format("keyframe store: no keyframe {}", id));
+  if (suffix.empty() || suffix.find('/') != std::string::npos || suffix == "pdkf" || suffix == "tmp")
+    return std::unexpected(fmt::format("keyframe store: '{}' is not a suffix to set a keyframe aside with", suffix));
+  const std::string path = path_of(id);
+  // The index first: a crash after it leaves the file, which the next open adopts (nothing
+  // lost); renamed, it is out of the store for good.
+  Entry kept = it->second;
+  entries_.erase(it);
+  if (auto w = write_index(); !w) {
+    entries_.emplace(id, std::move(kept));
+    return std::unexpected("keyframe store: " + w.error());
+  }
+  if (kept.image) memory_bytes_ -= bytes_of(*kept.image);
+  std::error_code ec;
+  fs::rename(path, path + "." + suffix, ec);
+  if (ec) return std::unexpected(fmt::format("keyframe store: {}: cannot rename it to {}.{}: {}", path, path, suffix, ec.message()));
+  if (auto synced = sync_folder(config_.dir); !synced) return std::unexpected("keyframe store: " + synced.error());
+  ++counters_.set_aside;
+  return {};
+}
+
 void KeyframeStore::set_view(const geo::Pose& T) { view_ = T; }
 
 std::vector<uint32_t> KeyframeStore::ids() const {

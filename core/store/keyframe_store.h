@@ -41,6 +41,7 @@ struct KeyframeStoreCounters {
   uint64_t stored = 0, loads = 0, evictions = 0, pose_updates = 0;
   uint64_t adopted = 0;            // intact files the index did not list (a crash between the two writes)
   uint64_t unreadable = 0;         // files that were not intact: kept aside as *.bad, never deleted
+  uint64_t set_aside = 0;          // taken out by set_aside
 };
 
 class KeyframeStore {
@@ -56,6 +57,10 @@ class KeyframeStore {
   // The keyframe, from main memory or read back from disk (and then held, within the quota).
   std::expected<std::shared_ptr<const StoredKeyframe>, std::string> get(uint32_t id);
 
+  // Takes a keyframe out of the store without deleting anything: its file is renamed
+  // FILE.SUFFIX (kept for whoever looks) and the index no longer lists it.
+  std::expected<void, std::string> set_aside(uint32_t id, const std::string& suffix);
+
   // Eviction keeps the keyframes nearest this view in main memory.
   void set_view(const geo::Pose& T_world_view);
 
@@ -64,6 +69,7 @@ class KeyframeStore {
   std::vector<uint32_t> in_memory() const;
   size_t memory_bytes() const { return memory_bytes_; }
   const KeyframeStoreCounters& counters() const { return counters_; }
+  const std::string& dir() const { return config_.dir; }
 
  private:
   explicit KeyframeStore(KeyframeStoreConfig c) : config_(std::move(c)) {}

@@ -326,11 +326,11 @@ TEST(MapFile, RoundTripsAndRefusesDamageNamingIt) {
   ASSERT_FALSE(c);
   EXPECT_NE(c.error().find("CRC"), std::string::npos) << c.error();
   std::string newer = bytes;
-  newer[8] = 2;
+  newer[8] = 3;
   write(newer);
   auto v = read_map(path);
   ASSERT_FALSE(v);
-  EXPECT_NE(v.error().find("version 2"), std::string::npos) << v.error();
+  EXPECT_NE(v.error().find("version 3"), std::string::npos) << v.error();
   write("not a map");
   EXPECT_FALSE(read_map(path));
   EXPECT_FALSE(read_map(path + ".missing"));
@@ -343,9 +343,10 @@ TEST(MapFile, AConsistentCrcDoesNotMakeAnInconsistentMap) {
   ASSERT_TRUE(write_map(small_map(), path));
   std::ifstream in(path, std::ios::binary);
   const std::string good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  // Header 24, sequence 8, count 4, then keyframe 1: id 4, time 8, size 8, intrinsics 72,
-  // two poses 192, depth 8, feature count 4: its first feature starts at byte 332.
-  constexpr size_t kFeature0 = 332, kFeatureBytes = 72, kPointOf = 68;
+  // Header 24, image placement 1 (format 2), sequence 8, count 4, then keyframe 1: id 4, time
+  // 8, size 8, intrinsics 72, two poses 192, depth 8, feature count 4: its first feature starts
+  // at byte 333.
+  constexpr size_t kFeature0 = 333, kFeatureBytes = 72, kPointOf = 68;
   auto damaged = [&](size_t at, const void* value, size_t n) {
     std::string b = good;
     std::memcpy(b.data() + at, value, n);
@@ -368,10 +369,47 @@ TEST(MapFile, AConsistentCrcDoesNotMakeAnInconsistentMap) {
   ASSERT_FALSE(c);
   EXPECT_NE(c.error().find("outside the image"), std::string::npos) << c.error();
   const int32_t huge = 1 << 20;
-  auto d = damaged(24 + 8 + 4 + 4 + 8, &huge, 4);   // the width: the image would be 1M pixels wide
+  auto d = damaged(24 + 1 + 8 + 4 + 4 + 8, &huge, 4);   // the width: the image would be 1M pixels wide
   ASSERT_FALSE(d);
   EXPECT_NE(d.error().find("not plausible"), std::string::npos) << d.error();
   EXPECT_TRUE(damaged(0, good.data(), 0)) << "the helper itself keeps a good file good";
+  std::filesystem::remove(path);
+}
+
+// Format 1 (every image inside, no placement byte) is what earlier builds wrote: it still
+// reads. The placement byte of format 2 takes only its two values.
+TEST(MapFile, ReadsFormat1AndRefusesAnUnknownImagePlacement) {
+  const std::string path = (std::filesystem::temp_directory_path() / "pd_recon_test4.map").string();
+  ASSERT_TRUE(write_map(small_map(), path));
+  std::ifstream in(path, std::ios::binary);
+  const std::string v2((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(v2[24], 1) << "images inside the file";
+  auto rewrite = [&](std::string b, uint32_t version) {
+    const uint64_t n = b.size() - 24;
+    std::memcpy(b.data() + 8, &version, 4);
+    std::memcpy(b.data() + 12, &n, 8);
+    const uint32_t crc = static_cast<uint32_t>(crc32_z(0L, reinterpret_cast<const Bytef*>(b.data() + 24), n));
+    std::memcpy(b.data() + 20, &crc, 4);
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << b;
+  };
+  rewrite(v2.substr(0, 24) + v2.substr(25), 1);
+  auto old = read_map(path);
+  ASSERT_TRUE(old) << old.error();
+  EXPECT_EQ(old->keyframes().size(), 2u);
+  EXPECT_EQ(old->keyframe(2)->image->rgb.at<cv::Vec3b>(0, 0), cv::Vec3b(20, 20, 30));
+  std::string odd = v2;
+  odd[24] = 2;
+  rewrite(odd, 2);
+  auto bad = read_map(path);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().find("image placement 2"), std::string::npos) << bad.error();
+  std::string stored = v2;
+  stored[24] = 0;
+  rewrite(stored, 2);
+  auto none = read_map(path);
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.error().find("keyframe store, and none was given"), std::string::npos) << none.error();
   std::filesystem::remove(path);
 }
 

@@ -69,7 +69,12 @@ target_link_libraries(pd_link_flags PUBLIC pd_cli pd_link_net)
 add_library(pd_wam_rig STATIC remote/wam_rig.cpp)
 target_link_libraries(pd_wam_rig PUBLIC pd_geometry pd_linux_backends)
 target_include_directories(pd_wam_rig PUBLIC ${PROJECT_SOURCE_DIR})
+# pd-remote's parts (options, set-up, start, run, shutdown and its report), a library that
+# tests drive without a process; the program is their main.
+add_library(pd_remote_program STATIC remote/remote_program.cpp)
+target_link_libraries(pd_remote_program PUBLIC pd_sim pd_link_flags pd_wam_rig)
+target_include_directories(pd_remote_program PUBLIC ${PROJECT_SOURCE_DIR})
 add_executable(pd-remote remote/pd_remote_main.cpp)
-target_link_libraries(pd-remote PRIVATE pd_sim pd_link_flags pd_wam_rig)
+target_link_libraries(pd-remote PRIVATE pd_remote_program)
 add_executable(pd-console operator/pd_console_main.cpp operator/console_window.cpp)
 target_link_libraries(pd-console PRIVATE pd_sim pd_link_flags pd_display pd_opencv_video)

@@ -201,6 +201,9 @@ pd_test(network_link_test integration/network_link_test.cpp)
 
 # pd-remote and pd-console as two processes on loopback (each test starts its own; they
 # measure timing, so nothing else runs beside them).
+# pd-remote's parts without a process: options, set-up failures, a short run keeping its map.
+set(PD_TEST_LIBS pd_remote_program)
+pd_test(remote_program_test integration/remote_program_test.cpp)
 add_executable(two_sites_test integration/two_sites_test.cpp)
 target_link_libraries(two_sites_test PRIVATE GTest::gtest_main pd_test_tcp_proxy fmt::fmt nlohmann_json::nlohmann_json)
 target_compile_definitions(two_sites_test PRIVATE PD_SIM="$<TARGET_FILE:pd-sim>" PD_REMOTE="$<TARGET_FILE:pd-remote>"

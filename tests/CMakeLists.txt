@@ -295,6 +295,13 @@ pd_expect_help(pd_diag_camera_help "camera udev-rule" camera --help)
 pd_expect_help(pd_diag_can_decode_help "can decode [--json]" can decode --help)
 pd_expect_exit(pd_diag_camera_lists_its_six_commands pd-diag 2
   "needs a command: list, info, grab, calibrate, handeye or udev-rule" camera)
+# Endless or folder inputs to the hand-eye calibration, and pd-sim's --out where a file is.
+pd_expect_exit(pd_diag_camera_handeye_endless_file pd-diag 1 "/dev/zero: larger than 1 MiB: too large for a file of pose pairs"
+  camera handeye /dev/zero)
+pd_expect_exit(pd_diag_camera_handeye_folder pd-diag 1 "is a folder, not a file of pose pairs"
+  camera handeye ${CMAKE_CURRENT_SOURCE_DIR})
+pd_expect_exit(pd_sim_cli_out_is_a_file pd-sim 2 "--out: ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt: is a file, not a folder"
+  --out ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt)
 # The cases that need keys, files or a run of pd-remote (tests/pd_cli_inputs_test.sh).
 foreach(case keygen_makes_its_folder keygen_refuses_a_base_without_a_name public_key_given_as_secret_key
         key_files_that_are_folders_or_endless map_folder_checked_at_the_start trace_that_cannot_be_written

@@ -14,6 +14,7 @@
 #include "console/common/cli.h"
 #include "console/diag/diag_tools.h"
 #include "core/geometry/camera_model.h"
+#include "core/io/bounded_file.h"
 #include "console/sim/rig_config.h"
 #include "core/calib/camera_calibration.h"
 #include "core/geometry/pose.h"
@@ -207,9 +208,13 @@ int calibrate(const std::vector<std::string>& files, const std::string& pattern,
 
 // One pair a line: the arm's T_base_elbow and the board's T_camera_board, each as
 // x y z (m) rx ry rz (rotation vector, rad); '#' starts a comment.
+// At most 1 MiB: some ten thousand pairs, far more than a hand-eye calibration takes; a
+// folder, an endless device (/dev/zero) or a huge file is refused by name.
+constexpr size_t kMaxPoseFile = 1 << 20;
 std::expected<std::pair<std::vector<geo::Pose>, std::vector<geo::Pose>>, std::string> read_pose_pairs(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return std::unexpected(fmt::format("{}: cannot read", path));
+  auto text = io::read_bounded_file(path, kMaxPoseFile, "a file of pose pairs");
+  if (!text) return std::unexpected(text.error());
+  std::istringstream in(*text);
   std::vector<geo::Pose> arm, board;
   std::string line;
   int n = 0;

@@ -68,6 +68,20 @@ int run(int argc, char** argv) {
     return 0;
   }
 
+  // The output folder named by --out: a file there, or a folder that cannot be made, is the
+  // flag's error, said before the run rather than after it.
+  {
+    std::error_code ec;
+    if (std::filesystem::exists(o.out_dir, ec) && !std::filesystem::is_directory(o.out_dir, ec)) {
+      fmt::print(stderr, "pd-sim: --out: {}: is a file, not a folder\n", o.out_dir);
+      return 2;
+    }
+    std::filesystem::create_directories(o.out_dir, ec);
+    if (ec) {
+      fmt::print(stderr, "pd-sim: --out: {}: cannot create: {}\n", o.out_dir, ec.message());
+      return 2;
+    }
+  }
   const bool tty = ::isatty(STDERR_FILENO);
   int last_decile = -1;
   auto progress = [&](double f) {

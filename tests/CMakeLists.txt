@@ -74,7 +74,7 @@ target_link_libraries(keyframe_store_writer PRIVATE pd_store)
 add_dependencies(keyframe_store_test keyframe_store_writer)
 
 set(PD_TEST_LIBS pd_sim)
-pd_test(pd_sim_test integration/pd_sim_test.cpp unit/rig_config_test.cpp)
+pd_test(pd_sim_test integration/pd_sim_test.cpp unit/rig_config_test.cpp unit/scripted_operator_test.cpp)
 
 # The program's own contract: usage errors exit 2 with one line naming the flag.
 add_test(NAME pd_sim_cli_bad_value COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-sim>

@@ -30,6 +30,8 @@ MockOperatorRig::MockOperatorRig(const RigConfig& rig, const mocks::SyntheticSce
     : teleop(teleop_config(rig)),
       human(at_rest ? StandardMotion::hold(rig.home()) : StandardMotion::make(scene, rig.home()), teleop, rig.home(), start, kInkwell, kHandHome),
       bridge(clock, [this](TimePoint t) { return human.hand(t); }, encoder_zero(seed)),
-      master(bridge, clock, calibration()) {}
+      master(bridge, clock, calibration()) {
+  human.wait_for_homing([this] { return master.state() == drivers::PhantomState::ready; });
+}
 
 }  // namespace pd::sim

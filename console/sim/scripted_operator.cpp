@@ -12,12 +12,23 @@ ScriptedOperator::ScriptedOperator(StandardMotion motion, teleop::TeleopConfig t
 }
 
 geo::Pose ScriptedOperator::intended(TimePoint t) const {
-  return motion_.at(std::max(0.0, seconds(t - start_) - kClutchUntil));
+  return motion_.at(std::max(0.0, seconds(t - start_) - delay_s_.load() - kClutchUntil));
 }
 
 mocks::HandSample ScriptedOperator::hand(TimePoint t) {
-  const double s = seconds(t - start_);
+  double s = seconds(t - start_);
   mocks::HandSample h;
+  if (!lifted_ && s >= kInkwellUntil) {
+    if (master_homed_ && !master_homed_()) {
+      h.joints = inkwell_;   // not homed yet: the stylus stays where homing reads it
+      h.in_inkwell = true;
+      h.button1 = true;
+      return h;
+    }
+    lifted_ = true;
+    delay_s_ = s - kInkwellUntil > 0.02 ? s - kInkwellUntil : 0.0;   // a report's lateness is no delay
+  }
+  s -= delay_s_.load();
   if (s < kInkwellUntil) {
     h.joints = inkwell_;
     h.in_inkwell = true;

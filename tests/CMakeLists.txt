@@ -305,6 +305,7 @@ pd_expect_exit(pd_sim_cli_out_is_a_file pd-sim 2 "--out: ${CMAKE_CURRENT_SOURCE_
 # The cases that need keys, files or a run of pd-remote (tests/pd_cli_inputs_test.sh).
 foreach(case keygen_makes_its_folder keygen_refuses_a_base_without_a_name public_key_given_as_secret_key
         key_files_that_are_folders_or_endless map_folder_checked_at_the_start trace_that_cannot_be_written
+        output_that_cannot_be_written
         hid_outputs_and_configs_that_are_folders every_diag_command_answers_help)
   add_test(NAME pd_cli_${case} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pd_cli_inputs_test.sh ${case}
     $<TARGET_FILE:pd-diag> $<TARGET_FILE:pd-remote> $<TARGET_FILE:pd-console>)

@@ -79,6 +79,16 @@ map_folder_checked_at_the_start)
       "$remote" --key keys/remote.key --allow keys/console.pub --duration 1 --map locked/x.map
   fi
   ;;
+output_that_cannot_be_written)
+  # Standard output on a full disk: the output is lost, so the program did not do its job:
+  # exit 1 with one line saying so, never exit 0 in silence nor an "internal error".
+  for cmd in "$diag --help" "$diag can --help" "$remote --help" "$console --help" "$(dirname "$diag")/pd-sim --print-config"; do
+    err=$($cmd 2>&1 >/dev/full); got=$?
+    [[ $got -eq 1 ]] || fail "$cmd > /dev/full exited $got, expected 1 ($err)"
+    [[ $err == *": writing the output: No space left on device" && $(printf '%s\n' "$err" | wc -l) -eq 1 ]] \
+      || fail "$cmd > /dev/full: stderr '$err'"
+  done
+  ;;
 trace_that_cannot_be_written)
   # The process that drives the arm must not die of its trace: the run goes on to its end,
   # the lost lines counted in the status and done lines, and the exit status says the trace

@@ -8,11 +8,13 @@
 #include <csignal>
 #include <cstring>
 #include <exception>
+#include <system_error>
 
 namespace pd::console {
 namespace {
 
 std::atomic<uint64_t> g_unwritten{0};
+std::atomic<int> g_stdout_errno{0};   // the first failed write_text to stdout
 
 // At 500 trace lines a second, a write every quarter second or so, as often as stdio's buffer
 // would write them.
@@ -24,7 +26,23 @@ int run_main(const char* program, int (*body)(int, char**), int argc, char** arg
   // No allocation on this path: the exception may be bad_alloc.
   char line[1024];
   try {
-    return body(argc, argv);
+    const int status = body(argc, argv);
+    // What the program printed must have reached its standard output (a full disk, a closed
+    // pipe): otherwise it did not do its job, as coreutils' close_stdout says.
+    const bool flushed = std::fflush(stdout) == 0 && !std::ferror(stdout);
+    if (!flushed || g_stdout_errno.load() != 0) {
+      const int err = !flushed ? (errno ? errno : EIO) : g_stdout_errno.load();
+      std::snprintf(line, sizeof line, "%s: writing the output: %s\n", program, std::strerror(err));
+      write_text(stderr, line);
+      return status == 0 ? 1 : status;
+    }
+    return status;
+  } catch (const std::system_error& e) {
+    // fmt::print throws this when a write fails: the output's fault, not the program's.
+    if (std::strstr(e.what(), "cannot write to file") != nullptr)
+      std::snprintf(line, sizeof line, "%s: writing the output: %s\n", program, e.code().message().c_str());
+    else
+      std::snprintf(line, sizeof line, "%s: internal error: %s (please report)\n", program, e.what());
   } catch (const std::exception& e) {
     std::snprintf(line, sizeof line, "%s: internal error: %s (please report)\n", program, e.what());
   } catch (...) {
@@ -38,6 +56,8 @@ int run_main(const char* program, int (*body)(int, char**), int argc, char** arg
 bool write_text(std::FILE* f, std::string_view text) noexcept {
   const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size() && std::fflush(f) == 0;
   if (!ok) {
+    int expected = 0;
+    if (f == stdout) g_stdout_errno.compare_exchange_strong(expected, errno ? errno : EIO);
     g_unwritten.fetch_add(std::max<uint64_t>(1, std::count(text.begin(), text.end(), '\n')));
     std::clearerr(f);   // the next line may get through (the disk has room again)
   }

@@ -22,6 +22,7 @@ add_library(pd_display STATIC
   display/console_keys.cpp
   display/alignment_task.cpp
   display/hud.cpp
+  display/hud_layout.cpp
   display/console_display.cpp
   display/window_display.cpp
   display/offscreen_display.cpp
@@ -76,5 +77,10 @@ target_link_libraries(pd_remote_program PUBLIC pd_sim pd_link_flags pd_wam_rig)
 target_include_directories(pd_remote_program PUBLIC ${PROJECT_SOURCE_DIR})
 add_executable(pd-remote remote/pd_remote_main.cpp)
 target_link_libraries(pd-remote PRIVATE pd_remote_program)
-add_executable(pd-console operator/pd_console_main.cpp operator/console_window.cpp)
-target_link_libraries(pd-console PRIVATE pd_sim pd_link_flags pd_display pd_opencv_video)
+# pd-console's parts (options, set-up, run, shutdown and report) and its window, a library
+# that tests drive without a process; the program is their main.
+add_library(pd_console_program STATIC operator/console_program.cpp operator/console_window.cpp operator/mode_keys.cpp)
+target_link_libraries(pd_console_program PUBLIC pd_sim pd_link_flags pd_display pd_opencv_video)
+target_include_directories(pd_console_program PUBLIC ${PROJECT_SOURCE_DIR})
+add_executable(pd-console operator/pd_console_main.cpp)
+target_link_libraries(pd-console PRIVATE pd_console_program)

@@ -51,7 +51,12 @@ pd_test(render_test integration/scene_render_test.cpp integration/camera_mock_te
         integration/model_render_test.cpp)
 
 set(PD_TEST_LIBS pd_sim pd_display)
-pd_test(display_test unit/display_test.cpp)
+pd_test(display_test unit/display_test.cpp unit/hud_layout_test.cpp)
+
+# pd-console's parts without a process: its options, its mode keys and HUD reason, its set-up,
+# run and report against a remote end of the link in the test itself.
+set(PD_TEST_LIBS pd_console_program)
+pd_test(console_program_test unit/console_program_test.cpp integration/console_program_run_test.cpp)
 
 set(PD_TEST_LIBS pd_site pd_mocks pd_wam_rig)
 pd_test(remote_site_test integration/remote_site_test.cpp)

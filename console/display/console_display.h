@@ -39,12 +39,19 @@ class ConsoleDisplay {
 
   // Uploads the view to show (RGB, the view's size, top row first).
   std::expected<void, std::string> set_view(const cv::Mat& rgb);
-  // Starts a frame: the HUD's ImGui frame opens, and the view's place is known.
+  // Starts a frame: the HUD's ImGui frame opens, and the view's place is known (as large as
+  // the display takes, centred, unless place_view puts it elsewhere).
   void begin_frame();
   // The view's rectangle in the display, in its (window) pixels: the HUD's coordinates.
   float view_x() const { return view_x_; }
   float view_y() const { return view_y_; }
   float view_scale() const { return view_scale_; }   // display pixels per view pixel
+  // After begin_frame: the view drawn at (x, y), `scale` display pixels per view pixel (the
+  // console's layout, which leaves room beside it for the HUD).
+  void place_view(float x, float y, float scale) { view_x_ = x, view_y_ = y, view_scale_ = scale; }
+  // The display's size in its (window) pixels, as of begin_frame.
+  int window_width() const { return win_w_; }
+  int window_height() const { return win_h_; }
   // Draws the view through H (shown view pixel -> uploaded view pixel), then the HUD; reads
   // the pixels back when asked (RGB, top row first); swaps and waits for the frame.
   std::expected<SwapTimes, std::string> present(const Eigen::Matrix3d& H, cv::Mat* readback);

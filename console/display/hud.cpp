@@ -52,15 +52,50 @@ std::vector<std::string> right_lines(const HudState& s) {
   return l;
 }
 
-void fixed_window(const char* name, const Rect& r, float alpha) {
-  ImGui::SetNextWindowPos(ImVec2(r.x, r.y));
-  ImGui::SetNextWindowSize(ImVec2(r.w, r.h));
+// The panel's window at its place. One that scrolls takes the mouse (its wheel scrolls it);
+// the others let every input through to the view.
+bool begin_panel(const char* name, const PlacedPanel& p, float alpha) {
+  if (p.rect.empty()) return false;
+  ImGui::SetNextWindowPos(ImVec2(p.rect.x, p.rect.y));
+  ImGui::SetNextWindowSize(ImVec2(p.rect.w, p.rect.h));
   ImGui::SetNextWindowBgAlpha(alpha);
-  ImGui::Begin(name, nullptr,
-               ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoMove |
-                   ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav |
-                   ImGuiWindowFlags_NoInputs);
+  ImGuiWindowFlags flags = ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoMove |
+                           ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoSavedSettings |
+                           ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoBringToFrontOnFocus |
+                           ImGuiWindowFlags_NoNav;
+  if (!p.scrolls) flags |= ImGuiWindowFlags_NoInputs;
+  ImGui::Begin(name, nullptr, flags);
+  return true;
 }
+
+void text_lines(const std::vector<std::string>& lines) {
+  for (const auto& line : lines) ImGui::TextWrapped("%s", line.c_str());
+}
+
+// Lines of wrapped text (and `extra_h` below them, `min_w` wide at least), measured in the
+// current font as ImGui::TextWrapped draws them.
+PanelContent measured(std::vector<std::string> lines, float extra_h = 0, float min_w = 0) {
+  PanelContent c;
+  if (lines.empty()) return c;
+  c.width = min_w;
+  for (const auto& l : lines) c.width = std::max(c.width, ImGui::CalcTextSize(l.c_str()).x);
+  const float spacing = ImGui::GetStyle().ItemSpacing.y;
+  c.height_at = [lines = std::move(lines), extra_h, spacing](float w) {
+    float h = spacing * float(lines.size() - 1) + extra_h;
+    for (const auto& l : lines) h += ImGui::CalcTextSize(l.c_str(), nullptr, false, std::max(w, 1.0f)).y;
+    return h + 1;   // ImGui shows a scroll bar where the content is exactly the window's height
+  };
+  return c;
+}
+
+std::string banner_text(const std::vector<std::string>& warnings) {
+  std::string text;
+  for (const auto& w : warnings) text += (text.empty() ? "" : " | ") + w;
+  return text;
+}
+
+constexpr float kPlotHeight = 50;
+bool has_plot(const HudState& s) { return s.trial_active && !s.trial_position_history_mm.empty(); }
 }  // namespace
 
 std::vector<std::string> hud_warnings(const HudState& s, const HudBounds& bounds) {
@@ -96,47 +131,87 @@ std::vector<std::string> hud_lines(const HudState& s, const HudBounds& bounds) {
   return all;
 }
 
-void draw_hud(const HudState& s, const HudBounds& bounds, const HudLayout& layout, bool show_panels,
+std::vector<std::string> diagnostics_lines(const HudState& s, bool remote) {
+  std::vector<std::string> l;
+  if (!remote) l.emplace_back("CONSOLE");
+  else if (s.remote_report_age_s < 0) l.emplace_back("REMOTE: no report yet");
+  else l.push_back(fmt::format("REMOTE ({:.1f} s old)", s.remote_report_age_s));
+  for (const auto& [key, value] : s.diagnostics) {
+    const bool from_remote = key.starts_with("arm.") || key.starts_with("camera.") || key.starts_with("remote.");
+    if (from_remote == remote) l.push_back(fmt::format("{} {:.0f}", key, value));
+  }
+  return l;
+}
+
+HudStyle hud_style() {
+  const ImGuiStyle& st = ImGui::GetStyle();
+  HudStyle s;
+  s.pad_x = st.WindowPadding.x;
+  s.pad_y = st.WindowPadding.y;
+  s.scrollbar = st.ScrollbarSize;
+  s.line = ImGui::GetFontSize();
+  return s;
+}
+
+HudContent hud_content(const HudState& s, const HudBounds& bounds) {
+  HudContent c;
+  if (const auto w = hud_warnings(s, bounds); !w.empty()) c.banner = measured({banner_text(w)});
+  c.status = measured(left_lines(s));
+  const float spacing = ImGui::GetStyle().ItemSpacing.y;
+  c.state = has_plot(s) ? measured(right_lines(s), spacing + kPlotHeight, 120) : measured(right_lines(s));
+  c.diag_console = measured(diagnostics_lines(s, false));
+  c.diag_remote = measured(diagnostics_lines(s, true));
+  return c;
+}
+
+void draw_hud(const HudState& s, const HudBounds& bounds, const ConsoleLayout& layout, bool show_panels,
               bool show_diagnostics) {
+  // The layout sizes the panels to their content, some smaller than ImGui's least window.
+  ImGui::PushStyleVar(ImGuiStyleVar_WindowMinSize, ImVec2(1, 1));
   const auto warnings = hud_warnings(s, bounds);
   if (!warnings.empty()) {
     ImGui::PushStyleColor(ImGuiCol_WindowBg, ImVec4(0.75f, 0.05f, 0.05f, 0.85f));
-    fixed_window("##banner", layout.banner, 0.85f);
-    std::string text = warnings.front();
-    for (size_t i = 1; i < warnings.size(); ++i) text += " | " + warnings[i];
-    ImGui::TextUnformatted(text.c_str());
-    ImGui::End();
+    if (begin_panel("##banner", layout.banner, 0.85f)) {
+      ImGui::TextWrapped("%s", banner_text(warnings).c_str());
+      ImGui::End();
+    }
     ImGui::PopStyleColor();
   }
   if (show_diagnostics) {
-    // Both columns while open: the counters need the room, and the centre stays clear. The
-    // console's own counters on the left, the remote's (its drivers and site) on the right.
-    auto column = [&](const char* name, const Rect& r, bool remote) {
-      fixed_window(name, r, 0.7f);
-      ImGui::SetWindowFontScale(0.85f);
-      if (!remote) ImGui::TextUnformatted("CONSOLE");
-      else if (s.remote_report_age_s < 0) ImGui::TextUnformatted("REMOTE: no report yet");
-      else ImGui::Text("REMOTE (%.1f s old)", s.remote_report_age_s);
-      for (const auto& [key, value] : s.diagnostics) {
-        const bool from_remote = key.starts_with("arm.") || key.starts_with("camera.") || key.starts_with("remote.");
-        if (from_remote == remote) ImGui::Text("%s %.0f", key.c_str(), value);
-      }
+    // In the panels' place while open: the console's own counters, and the remote's (its
+    // drivers and site).
+    if (begin_panel("##diag_console", layout.diag_console, 0.7f)) {
+      text_lines(diagnostics_lines(s, false));
       ImGui::End();
-    };
-    column("##diag_console", layout.left, false);
-    column("##diag_remote", layout.right, true);
-    return;
+    }
+    if (begin_panel("##diag_remote", layout.diag_remote, 0.7f)) {
+      text_lines(diagnostics_lines(s, true));
+      ImGui::End();
+    }
+  } else if (show_panels) {
+    if (begin_panel("##left", layout.status, 0.45f)) {
+      text_lines(left_lines(s));
+      ImGui::End();
+    }
+    if (begin_panel("##right", layout.state, 0.45f)) {
+      text_lines(right_lines(s));
+      if (has_plot(s))
+        ImGui::PlotLines("##residual", s.trial_position_history_mm.data(), int(s.trial_position_history_mm.size()), 0,
+                         "error mm", 0.0f, FLT_MAX, ImVec2(ImGui::GetContentRegionAvail().x, kPlotHeight));
+      ImGui::End();
+    }
   }
-  if (!show_panels) return;
-  fixed_window("##left", layout.left, 0.45f);
-  for (const auto& line : left_lines(s)) ImGui::TextWrapped("%s", line.c_str());
-  ImGui::End();
-  fixed_window("##right", layout.right, 0.45f);
-  for (const auto& line : right_lines(s)) ImGui::TextWrapped("%s", line.c_str());
-  if (s.trial_active && !s.trial_position_history_mm.empty())
-    ImGui::PlotLines("##residual", s.trial_position_history_mm.data(), int(s.trial_position_history_mm.size()), 0,
-                     "error mm", 0.0f, FLT_MAX, ImVec2(layout.right.w - 16, 50));
-  ImGui::End();
+  ImGui::PopStyleVar();
+}
+
+void draw_hud(const HudState& s, const HudBounds& bounds, const HudLayout& layout, bool show_panels,
+              bool show_diagnostics) {
+  const Rect view{layout.centre.x - layout.centre.w / 2, layout.centre.y - layout.centre.h / 2, 2 * layout.centre.w,
+                  2 * layout.centre.h};
+  const ImVec2 size = ImGui::GetIO().DisplaySize;
+  draw_hud(s, bounds,
+           console_layout_over({0, 0, size.x, size.y}, view, 1, hud_content(s, bounds), show_diagnostics, hud_style()),
+           show_panels, show_diagnostics);
 }
 
 }  // namespace pd::display

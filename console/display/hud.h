@@ -1,13 +1,16 @@
 #pragma once
-// The heads-up display over the predicted view (Dear ImGui): plain data in, panels out. The
-// panels sit in two side columns and a banner strip at the top, never over the centre of the
-// view, where the operator looks.
+// The heads-up display around the predicted view (Dear ImGui): plain data in, panels out.
+// Where the window has room, the panels sit beside the view, in the free space; where it has
+// not, over the view's edges, never its centre (where the operator looks). console_layout
+// (hud_layout.h) decides, from the sizes alone; the panels are sized to their content.
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "console/display/hud_layout.h"
 
 namespace pd::display {
 
@@ -63,11 +66,7 @@ struct HudBounds {
 // The banner's warnings, worst first (empty: no banner).
 std::vector<std::string> hud_warnings(const HudState& s, const HudBounds& bounds);
 
-struct Rect {
-  float x = 0, y = 0, w = 0, h = 0;
-  bool intersects(const Rect& o) const { return x < o.x + o.w && o.x < x + w && y < o.y + o.h && o.y < y + h; }
-};
-
+// The fixed columns over a view (pd-sim's window, and before console_layout, pd-console's).
 struct HudLayout {
   Rect centre;                 // kept clear
   Rect banner;                 // warnings, top strip
@@ -79,7 +78,19 @@ HudLayout hud_layout(float x, float y, float w, float h);
 // The HUD's text, line by line, as the panels show it (the screenshot's hud_N.txt, tests).
 std::vector<std::string> hud_lines(const HudState& s, const HudBounds& bounds);
 
-// Draws into the current ImGui frame.
+// The diagnostics panel's lines: the console's counters, or (`remote`) the remote's.
+std::vector<std::string> diagnostics_lines(const HudState& s, bool remote);
+
+// With an ImGui frame open: the current style's measures, and each panel's content measured
+// in the current font (what console_layout sizes the panels by).
+HudStyle hud_style();
+HudContent hud_content(const HudState& s, const HudBounds& bounds);
+
+// Draws into the current ImGui frame, each panel at its place in `layout`.
+void draw_hud(const HudState& s, const HudBounds& bounds, const ConsoleLayout& layout, bool show_panels,
+              bool show_diagnostics);
+// The same over the view whose columns `layout` gives (the view: the rectangle around its
+// centre), the panels sized to their content within those columns.
 void draw_hud(const HudState& s, const HudBounds& bounds, const HudLayout& layout, bool show_panels,
               bool show_diagnostics);
 

@@ -15,6 +15,7 @@
 #include "console/common/program.h"
 #include "console/display/console_keys.h"
 #include "console/display/timewarp.h"
+#include "console/operator/mode_keys.h"
 #include "console/sim/metrics_writer.h"
 
 namespace pd::console {
@@ -58,8 +59,8 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
   const auto clock_now = [] { return std::chrono::steady_clock::now(); };
   const TimePoint start = clock_now();
   if (config.start_trial && !task.empty()) task.start_next(start);
-  bool show_hud = true, show_diag = false, clutch = false, raw = false;
-  std::optional<predict::Mode> forced;
+  bool show_hud = true, show_diag = false, clutch = false;
+  ModeKeys modes;   // 1-5: what is shown, and the HUD's reason for it
   cv::VideoWriter recording;
   cv::Size recording_size;
   std::string notice;   // a line for the HUD: what the console could not do, for a few seconds
@@ -122,19 +123,8 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
       const auto a = display::action_for_key(key);
       if (!a) continue;
       const TimePoint now = clock_now();
+      if (modes.press(*a, src.views)) continue;
       switch (*a) {
-        case ConsoleAction::ModeAuto:
-        case ConsoleAction::ModePlane:
-        case ConsoleAction::ModeStructure:
-        case ConsoleAction::ModeModel:
-          raw = false;
-          forced = *a == ConsoleAction::ModePlane       ? std::optional(predict::Mode::Plane)
-                   : *a == ConsoleAction::ModeStructure ? std::optional(predict::Mode::Structure)
-                   : *a == ConsoleAction::ModeModel     ? std::optional(predict::Mode::Model)
-                                                        : std::nullopt;
-          src.views.request_mode(forced);
-          break;
-        case ConsoleAction::ModeRawDelayed: raw = true; break;
         case ConsoleAction::Clutch:
           clutch = !clutch;
           src.set_console_clutch(clutch);
@@ -149,9 +139,11 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
         case ConsoleAction::NextTrial: task.start_next(now); break;
         case ConsoleAction::AbortTrial: task.abort(now); break;
         case ConsoleAction::Quit: stop = true; break;
+        default: break;   // the mode keys, above
       }
     }
     const RenderedView view = src.views.get();
+    const bool raw = modes.raw();
     if (view.serial != 0 && (view.serial != uploaded_serial || raw != uploaded_raw)) {
       if (auto r = w.set_view(raw ? view.delayed : view.shown); !r) return std::unexpected(r.error());
       if (view.serial != uploaded_serial) view_rate.event(clock_now());
@@ -171,10 +163,7 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
     w.begin_frame();
     const TimePoint now = clock_now();
     display::HudState& hud = l.hud;
-    hud.mode = std::string(predict::mode_name(view.mode));
-    hud.reason = view.reason;
-    hud.forced = forced.has_value();
-    hud.raw_delayed = raw;
+    modes.describe(view, src.views.mode_requests(), hud);
     hud.model_version = view.model_version;
     hud.points = view.points;
     hud.keyframes = view.keyframes;
@@ -202,6 +191,13 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
         outline_trial = task.trials_started();
       }
     }
+    // The view at its place, the HUD's panels beside it where the window has room (over its
+    // edges where it has not), each sized to its content.
+    const display::ConsoleLayout layout =
+        display::console_layout(float(w.window_width()), float(w.window_height()), float(config.camera.width),
+                                float(config.camera.height), display::hud_content(hud, config.bounds), show_diag,
+                                display::hud_style());
+    w.place_view(layout.view.x, layout.view.y, layout.view_scale);
     const float vs = w.view_scale(), vx = w.view_x(), vy = w.view_y();
     ImDrawList* draw = ImGui::GetBackgroundDrawList();
     if (hud.trial_active) {
@@ -214,7 +210,6 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
     }
     const float view_w = float(config.camera.width) * vs, view_h = float(config.camera.height) * vs;
     if (raw) draw->AddRect(ImVec2(vx + 2, vy + 2), ImVec2(vx + view_w - 2, vy + view_h - 2), IM_COL32(230, 30, 30, 255), 0, 0, 4);
-    const display::HudLayout layout = display::hud_layout(vx, vy, view_w, view_h);
     display::draw_hud(hud, config.bounds, layout, show_hud, show_diag);
     cv::Mat window_rgb;
     auto swap = w.present(H, screenshot || recording.isOpened() ? &window_rgb : nullptr);
@@ -262,9 +257,15 @@ std::expected<WindowFigures, std::string> run_console_window(const ConsoleWindow
           {"homography", {H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2), H(2, 0), H(2, 1), H(2, 2)}},
           {"mode", raw ? "raw delayed" : hud.mode},
           {"hud", display::hud_lines(hud, config.bounds)},
-          {"hud_rects", nlohmann::json::array()},
+          {"hud_placement", display::placement_name(layout.placement)},
+          {"window_size", {layout.window.w, layout.window.h}},
+          {"hud_rects", nlohmann::json::array()},        // banner, left (status), right (state)
+          {"hud_diag_rects", nlohmann::json::array()},   // the diagnostics: the console's, the remote's
       };
-      for (const auto& r : {layout.banner, layout.left, layout.right}) j["hud_rects"].push_back({r.x, r.y, r.w, r.h});
+      for (const auto& p : {layout.banner, layout.status, layout.state})
+        j["hud_rects"].push_back({p.rect.x, p.rect.y, p.rect.w, p.rect.h});
+      for (const auto& p : {layout.diag_console, layout.diag_remote})
+        j["hud_diag_rects"].push_back({p.rect.x, p.rect.y, p.rect.w, p.rect.h});
       if (auto r = sim::write_metrics((out / fmt::format("screenshot_{}.json", n)).string(), j); !r)
         return std::unexpected(r.error());
       console::say(stderr, "pd-console: screenshot {} ({})\n", (out / fmt::format("screenshot_{}.png", n)).string(),

@@ -27,6 +27,9 @@ struct RenderedView {
   // waits while an update is being applied).
   uint64_t model_version = 0;
   size_t points = 0, keyframes = 0, facets = 0;
+  // The operator's mode requests the view thread had taken when it drew this view (set by
+  // put): fewer than ViewSlot::mode_requests(), and the newest request is not in it yet.
+  uint64_t mode_requests = 0;
 };
 
 class ViewSlot {
@@ -34,6 +37,7 @@ class ViewSlot {
   void put(RenderedView v) {
     std::lock_guard lock(mutex_);
     v.serial = ++serial_;
+    v.mode_requests = taken_;
     view_ = std::move(v);
   }
   // A copy of the newest (images shared, not copied: the view thread writes new buffers).
@@ -46,18 +50,26 @@ class ViewSlot {
     std::lock_guard lock(mutex_);
     mode_request_ = m;
     has_request_ = true;
+    ++requests_;
   }
+  // The view thread, before it draws a view (the views it puts after carry the count).
   std::optional<std::optional<predict::Mode>> take_mode_request() {
     std::lock_guard lock(mutex_);
     if (!has_request_) return std::nullopt;
     has_request_ = false;
+    taken_ = requests_;
     return mode_request_;
+  }
+  uint64_t mode_requests() const {
+    std::lock_guard lock(mutex_);
+    return requests_;
   }
 
  private:
   mutable std::mutex mutex_;
   RenderedView view_;
   uint64_t serial_ = 0;
+  uint64_t requests_ = 0, taken_ = 0;
   std::optional<predict::Mode> mode_request_;
   bool has_request_ = false;
 };

@@ -171,8 +171,11 @@ add_test(NAME kernel_vm_reports_a_failing_guest_test
     $<TARGET_FILE:kernel_harness_canary_test>)
 set_tests_properties(kernel_vm_reports_a_failing_guest_test PROPERTIES WILL_FAIL TRUE TIMEOUT 300 COST 4000)
 
-# libFuzzer targets for the frame, candump and error-frame decoders and the WAM driver's
-# cycle, built with clang (Debian's clang-19) and run for a bounded time.
+# libFuzzer targets for every input that crosses a trust boundary, built with clang (Debian's
+# clang-19) and run for a bounded time each: the frame, candump and error-frame decoders, the
+# WAM driver's cycle, HID descriptors, recordings and the 6-DOF master, link envelopes, the
+# console's model replica, JPEG frames, map files, the keyframe store's files, the rig and
+# master configurations and the command line (docs/fuzzing.md). The test keeps its first name.
 set(PD_FUZZ_SECONDS 15 CACHE STRING "seconds each fuzz target runs under ctest")
 add_test(NAME fuzz_frames_candump_wam_driver_hid_and_link
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/fuzz ${PD_FUZZ_SECONDS}

@@ -1,6 +1,7 @@
 #include "console/common/master_config.h"
 
 #include <array>
+#include <climits>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -52,6 +53,10 @@ std::expected<void, std::string> apply_entry(const nlohmann::json& e, const std:
       c.dead_band = value.get<double>();
     } else if (key == "clutch_button") {
       if (!value.is_number_integer()) return std::unexpected(fmt::format("{}: expected an integer", here));
+      // Beyond an int it is no button: refused, not wrapped into one (4294967297 is not button 1).
+      if (value.is_number_unsigned() ? value.get<uint64_t>() > INT_MAX
+                                     : value.get<int64_t>() < INT_MIN || value.get<int64_t>() > INT_MAX)
+        return std::unexpected(fmt::format("{}: {} (0 for none, or 1-32)", here, value.dump()));
       c.clutch_button = value.get<int>();
     } else {
       return std::unexpected(fmt::format("{}: unknown key (axes, gain, dead_band, clutch_button)", here));
@@ -71,6 +76,8 @@ std::expected<drivers::Hid6DofConfig, std::string> master_config_from_json(const
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     return std::unexpected(fmt::format("{}: not JSON (byte {}): {}", source, e.byte, e.what()));
+  } catch (const nlohmann::json::exception& e) {   // a number beyond a double's range (1e400)
+    return std::unexpected(fmt::format("{}: not JSON: {}", source, e.what()));
   }
   if (!j.is_object()) return std::unexpected(fmt::format("{}: expected an object with \"devices\"", source));
   for (const auto& [key, value] : j.items())

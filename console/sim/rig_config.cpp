@@ -207,6 +207,8 @@ std::expected<RigConfig, std::string> load_rig_config(const std::string& path) {
     j = nlohmann::json::parse(*text);
   } catch (const nlohmann::json::parse_error& e) {
     return std::unexpected(fmt::format("{}: not valid JSON (byte {}): {}", path, e.byte, e.what()));
+  } catch (const nlohmann::json::exception& e) {   // a number beyond a double's range (1e400)
+    return std::unexpected(fmt::format("{}: not valid JSON: {}", path, e.what()));
   }
   return rig_config_from_json(j, path);
 }

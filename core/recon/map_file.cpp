@@ -19,6 +19,10 @@ using store::Reader;
 using store::Writer;
 constexpr store::Magic kMagic = {'P', 'D', 'M', 'A', 'P', '\r', '\n', '\x1a'};
 constexpr int kMaxImageSide = 8192;
+// Ids a map file may hold: below 2^31, so that the ids the map goes on to give out after
+// loading (next = largest + 1, uint32_t) cannot wrap round to 0, the "no point" id, for
+// another 2^31 keyframes or points (years of mapping). A larger id comes from a damaged file.
+constexpr uint32_t kMaxId = 0x7FFFFFFFu;
 constexpr size_t kFeatureBytes = 2 * 8 + 2 * 8 + 32 + 4 + 4;
 
 // Width, height, bit depth and colour type from a PNG's IHDR, before anything is decoded
@@ -79,6 +83,7 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, uint32_
     Keyframe kf;
     PD_TRY(id, r.get<uint32_t>("a keyframe id"));
     if (id == 0 || !ids.insert(id).second) return std::unexpected(fmt::format("{}keyframe {}: id {} is zero or repeated", where, k, id));
+    if (id > kMaxId) return std::unexpected(fmt::format("{}keyframe {}: id {} is beyond the ids a map gives out (2^31)", where, k, id));
     img->id = id;
     PD_TRY(t, r.get<int64_t>("a capture time"));
     img->capture_time = TimePoint(std::chrono::nanoseconds(t));
@@ -161,6 +166,7 @@ std::expected<Map, std::string> parse(const std::vector<uint8_t>& bytes, uint32_
     MapPoint p;
     PD_TRY(id, r.get<uint32_t>("a point id"));
     if (id == 0 || !pids.insert(id).second) return std::unexpected(fmt::format("{}point {}: id {} is zero or repeated", where, k, id));
+    if (id > kMaxId) return std::unexpected(fmt::format("{}point {}: id {} is beyond the ids a map gives out (2^31)", where, k, id));
     p.id = id;
     for (int c = 0; c < 3; ++c) {
       PD_TRY(v, r.get<double>("a point position"));

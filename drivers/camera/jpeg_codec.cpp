@@ -20,9 +20,22 @@ tjhandle compressor() {
   return handle.h;
 }
 
-tjhandle decompressor() {
+Handle& decompressor_handle() {
   thread_local Handle handle(tjInitDecompress());
-  return handle.h;
+  return handle;
+}
+tjhandle decompressor() { return decompressor_handle().h; }
+
+// The error of a failed decode, and a new decompressor for the next: libturbojpeg 2.1's
+// tjDecompressHeader3 returns from an error without aborting the decompression, and the
+// handle then refuses every later JPEG with that error (one damaged camera frame would stop
+// the camera; tests/fuzz/jpeg_fuzz.cpp).
+std::string failed_decode(tjhandle h) {
+  std::string why = tjGetErrorStr2(h);
+  Handle& handle = decompressor_handle();
+  tjDestroy(handle.h);
+  handle.h = tjInitDecompress();
+  return why;
 }
 
 }  // namespace
@@ -53,13 +66,15 @@ std::expected<void, std::string> decode_jpeg(std::span<const uint8_t> jpeg, int 
     return std::unexpected(fmt::format("{}: {} bytes without a JPEG start marker", what, jpeg.size()));
   int w = 0, hgt = 0, subsamp = 0, colorspace = 0;
   if (tjDecompressHeader3(h, jpeg.data(), jpeg.size(), &w, &hgt, &subsamp, &colorspace) != 0)
-    return std::unexpected(fmt::format("{}: JPEG header: {}", what, tjGetErrorStr2(h)));
+    return std::unexpected(fmt::format("{}: JPEG header: {}", what, failed_decode(h)));
   if (w != width || hgt != height)
     return std::unexpected(fmt::format("{}: the JPEG is {}x{}, the stream {}x{}", what, w, hgt, width, height));
   rgb.resize(static_cast<size_t>(width) * height * 3);
   // A progressive JPEG with thousands of scans costs seconds: a damaged or hostile frame.
-  if (tjDecompress2(h, jpeg.data(), jpeg.size(), rgb.data(), w, 0, hgt, TJPF_RGB, TJFLAG_LIMITSCANS) != 0)
-    return std::unexpected(fmt::format("{}: JPEG data: {}", what, tjGetErrorStr2(h)));
+  // A warning fails the decode anyway: it stops there, not after decoding the rest.
+  if (tjDecompress2(h, jpeg.data(), jpeg.size(), rgb.data(), w, 0, hgt, TJPF_RGB,
+                    TJFLAG_LIMITSCANS | TJFLAG_STOPONWARNING) != 0)
+    return std::unexpected(fmt::format("{}: JPEG data: {}", what, failed_decode(h)));
   return {};
 }
 

@@ -118,22 +118,25 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     decoders(f);
     if (!could_be_real_position(f)) frames.push_back(f);
   }
-  if (!PD_FUZZ_DRIVER || frames.empty()) return 0;
-  SimClock clock;
-  mocks::SimArm arm(mocks::SimArmSpec::wam4(), &clock, false);
-  FuzzBus bus(arm.bus());
-  auto config = drivers::WamConfig::wam4();
-  config.wake_wait = std::chrono::milliseconds(10);   // a second of physics per input is slow
-  drivers::WamDriver wam(bus, clock, config);
-  if (!wam.configure() || !wam.activate()) std::abort();
-  arm.safety()->shift_activate();
-  clock.advance_to(clock.now() + std::chrono::milliseconds(2));
-  if (!wam.cycle()) std::abort();
-  bus.fuzzing = true;
-  bus.garbage = std::move(frames);
-  for (int k = 0; k < 12 && wam.state().lifecycle == drivers::ArmLifecycle::Active; ++k) {
+  // Compiled out of the decoders' target, which then links the wire formats alone.
+  if constexpr (PD_FUZZ_DRIVER) {
+    if (frames.empty()) return 0;
+    SimClock clock;
+    mocks::SimArm arm(mocks::SimArmSpec::wam4(), &clock, false);
+    FuzzBus bus(arm.bus());
+    auto config = drivers::WamConfig::wam4();
+    config.wake_wait = std::chrono::milliseconds(10);   // a second of physics per input is slow
+    drivers::WamDriver wam(bus, clock, config);
+    if (!wam.configure() || !wam.activate()) std::abort();
+    arm.safety()->shift_activate();
     clock.advance_to(clock.now() + std::chrono::milliseconds(2));
-    (void)wam.cycle();
+    if (!wam.cycle()) std::abort();
+    bus.fuzzing = true;
+    bus.garbage = std::move(frames);
+    for (int k = 0; k < 12 && wam.state().lifecycle == drivers::ArmLifecycle::Active; ++k) {
+      clock.advance_to(clock.now() + std::chrono::milliseconds(2));
+      (void)wam.cycle();
+    }
   }
   return 0;
 }

@@ -103,6 +103,14 @@ TEST_F(ConfigFiles, ARigConfigurationThatIsAFolderOrEndlessIsAClearError) {
   EXPECT_TRUE(has(endless.error(), "too large for a rig configuration")) << endless.error();
 }
 
+// Found by tests/fuzz/config_fuzz: a number beyond a double's range is nlohmann's out_of_range,
+// not its parse_error, and escaped the loader (pd-sim ended in std::terminate).
+TEST_F(ConfigFiles, ARigConfigurationWithANumberBeyondADoubleIsAClearError) {
+  auto huge = sim::load_rig_config(write("huge.json", R"({"link": {"delay_ms": 1e400}})"));
+  ASSERT_FALSE(huge);
+  EXPECT_TRUE(has(huge.error(), "huge.json: not valid JSON")) << huge.error();
+}
+
 TEST_F(ConfigFiles, AMasterConfigurationThatIsAFolderIsAClearError) {
   auto folder = console::load_master_config(dir.string(), 0x046d, 0xc626);
   ASSERT_FALSE(folder);

@@ -47,6 +47,11 @@ TEST(MasterConfig, ErrorsNameTheFileAndTheKey) {
       {R"({"devices": {"default": {"gain": {"wx": 11}}}})", "devices.default: axis wx: gain 11"},
       {R"({"devices": {"default": {"speed": 1}}})", "devices.default.speed: unknown key"},
       {R"({"devices": {"046d:c626": {"dead_band": -1}}})", "devices.046d:c626: dead_band -1"},   // not this device's entry
+      // Found by tests/fuzz/config_fuzz: a number beyond a double threw out of the parser (the
+      // console ended in std::terminate), and a button beyond an int wrapped to button 1.
+      {R"({"devices": {"default": {"gain": {"wz": 21e400}}}})", "m.json: not JSON"},
+      {R"({"devices": {"default": {"clutch_button": 4294967297}}})", "devices.default.clutch_button: 4294967297 (0 for none"},
+      {R"({"devices": {"default": {"clutch_button": -4294967295}}})", "devices.default.clutch_button: -4294967295 (0 for none"},
   };
   for (const Case& c : cases) {
     auto r = master_config_from_json(c.json, "m.json", 0x256F, 0xC635);

@@ -376,6 +376,32 @@ TEST(MapFile, AConsistentCrcDoesNotMakeAnInconsistentMap) {
   std::filesystem::remove(path);
 }
 
+// A point id near the top of uint32_t loads, and the map's next id after it wraps round to 0,
+// the "no point" id (found by reading, after tests/fuzz/map_file_fuzz). Ids up to 2^31 - 1
+// load and the map goes on past them; a larger one is refused, naming it.
+TEST(MapFile, AnIdTheMapsNextIdWouldWrapPastIsRefused) {
+  const std::string path = (std::filesystem::temp_directory_path() / "pd_recon_test_ids.map").string();
+  auto with_point_id = [](PointId id) {
+    const Map m = small_map();
+    std::vector<Keyframe> kfs = m.keyframes();
+    std::vector<MapPoint> pts;
+    for (const auto& [old, p] : m.points()) pts.push_back(p);
+    pts.at(0).id = id;
+    kfs.at(0).point_of[0] = id;
+    kfs.at(1).point_of[1] = id;
+    return Map::restore(kfs, pts, m.last_sequence());
+  };
+  ASSERT_TRUE(write_map(with_point_id(0x7FFFFFFFu), path));
+  auto top = read_map(path);
+  ASSERT_TRUE(top) << top.error();
+  EXPECT_EQ(top->add_point({0, 0, 1}, Descriptor{}, {}), 0x80000000u);
+  ASSERT_TRUE(write_map(with_point_id(0xFFFFFFFEu), path));
+  auto wrap = read_map(path);
+  ASSERT_FALSE(wrap);
+  EXPECT_NE(wrap.error().find("point 0: id 4294967294 is beyond the ids"), std::string::npos) << wrap.error();
+  std::filesystem::remove(path);
+}
+
 // Format 1 (every image inside, no placement byte) is what earlier builds wrote: it still
 // reads. The placement byte of format 2 takes only its two values.
 TEST(MapFile, ReadsFormat1AndRefusesAnUnknownImagePlacement) {

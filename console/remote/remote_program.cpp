@@ -363,6 +363,9 @@ void RemoteProgram::run() {
         model_status = fmt::format("; model v{}: {} points, {} keyframes, {} facets, {} updates sent, {} map saves",
                                    s.remote->model_publisher().version(), c->points.size(), c->keyframes.size(),
                                    c->facets.size(), s.remote->counters().model_updates, s.saves.load());
+        if (s.keeper)
+          model_status += fmt::format(", {:.0f} MiB of keyframe images in memory",
+                                      static_cast<double>(s.keeper->image_memory_bytes()) / (1 << 20));
       }
       say(stderr, "pd-remote: {} commands, {} frames sent, {} holds, link {} (sent {}, dropped video {}, refused keys {}){}{}\n",
           s.commands.load(), s.remote->counters().frames_sent, s.holds.load(), link::link_state_name(st.state),

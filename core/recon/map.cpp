@@ -162,9 +162,21 @@ Keyframe* Map::keyframe(KeyframeId id) {
 
 std::vector<MapEvent> Map::take_events() { return std::exchange(pending_, {}); }
 
+bool Map::drop_pixels(KeyframeId id) {
+  Keyframe* kf = keyframe(id);
+  if (!kf || (kf->image->rgb.empty() && kf->image->grey.empty())) return false;
+  auto lean = std::make_shared<KeyframeImage>(*kf->image);   // the features copied, the pixels shared
+  lean->rgb.release();
+  lean->grey.release();
+  kf->image = std::move(lean);
+  ++pixels_dropped_;
+  return true;
+}
+
 std::shared_ptr<const MapSnapshot> Map::snapshot() const {
   auto s = std::make_shared<MapSnapshot>();
   s->version = sequence_;
+  s->pixels_dropped = pixels_dropped_;
   s->points.reserve(points_.size());
   for (const auto& [id, p] : points_) {
     s->point_index[id] = s->points.size();

@@ -28,7 +28,7 @@ struct KeyframeImage {
   KeyframeId id = 0;
   TimePoint capture_time{};
   geo::CameraIntrinsics camera;
-  cv::Mat rgb;    // the raw (distorted) image, for texturing
+  cv::Mat rgb;    // the raw (distorted) image, for texturing; empty once dropped (Map::drop_pixels)
   cv::Mat grey;
   Features features;
   geo::Pose T_world_prior;   // the kinematic pose it was taken at
@@ -89,6 +89,7 @@ struct MapSnapshot {
   std::vector<SnapshotPoint> points;
   std::vector<Keyframe> keyframes;
   std::unordered_map<PointId, size_t> point_index;
+  uint64_t pixels_dropped = 0;   // keyframes whose pixels the map has dropped, over its life
   const SnapshotPoint* point(PointId id) const;
 };
 
@@ -105,6 +106,11 @@ class Map {
   void remove_observation(PointId id, KeyframeId kf);
   void set_keyframe_pose(KeyframeId id, const geo::Pose& T);
   void refresh_depth(KeyframeId id);
+  // Drops a keyframe's pixels (rgb, grey) from memory and keeps the rest (features, poses):
+  // for a keyframe whose image is durable elsewhere (the remote's keyframe store, which holds
+  // as many decoded as its main-memory quota allows). Snapshots taken before keep theirs. No
+  // event: what the map says is unchanged. False when unknown or already without pixels.
+  bool drop_pixels(KeyframeId id);
 
   const std::unordered_map<PointId, MapPoint>& points() const { return points_; }
   std::unordered_map<PointId, MapPoint>& points() { return points_; }
@@ -130,6 +136,7 @@ class Map {
   PointId next_point_ = 1;
   KeyframeId next_keyframe_ = 1;
   uint64_t sequence_ = 0;
+  uint64_t pixels_dropped_ = 0;
   std::vector<MapEvent> pending_;
 };
 

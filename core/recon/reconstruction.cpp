@@ -213,6 +213,16 @@ std::expected<void, std::string> Reconstruction::save(const std::string& path, c
   return write_map(map_, path, images);
 }
 
+size_t Reconstruction::drop_pixels(const std::vector<KeyframeId>& ids) {
+  ++map_wanted_;
+  std::lock_guard lock(map_mutex_);
+  --map_wanted_;
+  size_t dropped = 0;
+  for (KeyframeId id : ids) dropped += map_.drop_pixels(id) ? 1 : 0;
+  if (dropped > 0) publish_locked();
+  return dropped;
+}
+
 std::expected<void, std::string> Reconstruction::load(const std::string& path, const KeyframeImages* images) {
   auto m = read_map(path, images);   // parsed and checked whole before anything changes
   if (!m) return std::unexpected(m.error());

@@ -64,6 +64,10 @@ class Reconstruction {
   // Replaces the map with the file's; on any error the current map stays as it was. A
   // keyframe made from the old map and not yet mapped is dropped (its point ids are the old map's).
   std::expected<void, std::string> load(const std::string& path, const KeyframeImages* images = nullptr);
+  // Drops these keyframes' pixels from the map (Map::drop_pixels) and publishes a snapshot
+  // without them; ids it does not know, or already without pixels, are passed over. Returns
+  // how many it dropped.
+  size_t drop_pixels(const std::vector<KeyframeId>& ids);
 
  private:
   struct Pending {

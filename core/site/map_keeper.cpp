@@ -78,6 +78,8 @@ MapKeeper::MapKeeper(MapKeeperConfig c, RemoteModel& m, std::unique_ptr<store::K
       cv::cvtColor(img.rgb, k.rgb, cv::COLOR_GRAY2RGB);
     else
       k.rgb = img.rgb;
+    // The newest keyframes stay decoded: the store evicts those farthest from this view.
+    store_->set_view(kf.T_world_camera);
     if (auto r = store_->put(k); !r) return r;
     stored_now_.push_back(k.id);
     return {};
@@ -88,6 +90,24 @@ MapKeeper::MapKeeper(MapKeeperConfig c, RemoteModel& m, std::unique_ptr<store::K
     if (!k) return std::unexpected(k.error());
     return (*k)->rgb;   // shares the pixels with the store's copy
   };
+  model_.set_image_source(images_.fetch);
+}
+
+MapKeeper::~MapKeeper() { model_.set_image_source(nullptr); }
+
+size_t MapKeeper::image_memory_bytes() const {
+  std::lock_guard lock(store_mutex_);
+  return store_->memory_bytes();
+}
+
+void MapKeeper::drop_stored_pixels(const recon::MapSnapshot& snap) {
+  std::vector<recon::KeyframeId> ids;
+  {
+    std::lock_guard lock(store_mutex_);
+    for (const auto& k : snap.keyframes)
+      if (!k.image->rgb.empty() && store_->pose(k.id())) ids.push_back(k.id());
+  }
+  if (!ids.empty()) counters_.pixels_dropped += model_.reconstruction().drop_pixels(ids);
 }
 
 size_t MapKeeper::stored_keyframes() const {
@@ -138,6 +158,7 @@ std::expected<bool, std::string> MapKeeper::load() {
       if (auto r = store_->set_aside(id, "orphan"); !r) return std::unexpected(r.error());
     }
   saved_version_ = fetched > 0 || snap->keyframes.empty() ? snap->version : UINT64_MAX;   // images inside: moved at the next save
+  if (fetched > 0) drop_stored_pixels(*snap);   // each one read (and checked) above; the store holds them
   return true;
 }
 
@@ -165,6 +186,9 @@ std::expected<KeeperSave, std::string> MapKeeper::save() {
     return std::unexpected(r.error());
   }
   saved_version_ = before->version;
+  // Durable now, in the store and in the file that names them: the map needs their pixels no
+  // more (bundle adjustment and tracking use features and poses).
+  drop_stored_pixels(*before);
   ++counters_.saves;
   counters_.keyframes_stored += out.stored.size();
   out.keyframes = before->keyframes.size();

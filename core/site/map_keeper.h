@@ -9,6 +9,13 @@
 // the next start loads the map and has it back. Between new keyframes the map file (the
 // points that bundle adjustment moves) is rewritten when it changed, every `save_every`.
 //
+// Main memory: once a keyframe is durable (in the store, and in a map file that names it) the
+// map drops its pixels (recon::Map::drop_pixels); the store's decoded images, at most
+// `keyframe_memory_bytes` of them (those nearest the newest keyframe), are then the only ones
+// in memory, and the publisher reads a keyframe it has not sent from the store (RemoteModel's
+// image source). So the remote's memory grows with a keyframe's features and pose, not its
+// image.
+//
 // One thread drives it (tick / finish); load runs before that thread starts.
 #include <chrono>
 #include <cstdint>
@@ -30,7 +37,7 @@ struct MapKeeperConfig {
   std::string map_path;
   std::string keyframe_dir;              // default: map_path + ".keyframes"
   double save_every_s = 5;               // a changed map with no new keyframe
-  size_t keyframe_memory_bytes = 64ull << 20;   // the store's own cache (the map holds its images too)
+  size_t keyframe_memory_bytes = 64ull << 20;   // decoded keyframe images held in main memory
   // Checks the map's path and the keyframe folder (see check_paths).
   std::expected<void, std::string> Check() const;
   std::string keyframes() const { return keyframe_dir.empty() ? map_path + ".keyframes" : keyframe_dir; }
@@ -45,6 +52,7 @@ struct KeeperSave {
 
 struct MapKeeperCounters {
   uint64_t saves = 0, save_failures = 0, keyframes_stored = 0;
+  uint64_t pixels_dropped = 0;   // keyframes whose pixels the map let go, durable in the store
   std::string last_error;
 };
 
@@ -58,6 +66,7 @@ class MapKeeper {
   // Returns false when there was no file yet: an empty one is written then, before any
   // keyframe goes to the store.
   std::expected<bool, std::string> load();
+  ~MapKeeper();   // the model's image source goes with it
 
   // Saves when there are new keyframes, or the map changed and `save_every` has passed.
   // nullopt: nothing to save. A failed save changes nothing on disk and is retried next time.
@@ -69,11 +78,14 @@ class MapKeeper {
   const MapKeeperCounters& counters() const { return counters_; }
   const MapKeeperConfig& config() const { return config_; }
   size_t stored_keyframes() const;
+  size_t image_memory_bytes() const;   // the store's decoded images now
 
  private:
   MapKeeper(MapKeeperConfig c, RemoteModel& m, std::unique_ptr<store::KeyframeStore> s);
   std::expected<KeeperSave, std::string> save();
   bool has_new_keyframes(const recon::MapSnapshot& snap) const;
+  // The pixels of the snapshot's keyframes that are in the store, dropped from the map.
+  void drop_stored_pixels(const recon::MapSnapshot& snap);
   MapKeeperConfig config_;
   RemoteModel& model_;
   mutable std::mutex store_mutex_;   // keep/fetch run inside the reconstruction's save/load

@@ -107,14 +107,27 @@ std::optional<link::msg::ModelUpdate> ModelPublisher::update(const ModelContent&
       f->set_capture_time_ns(link::to_ns(k.capture_time));
       *f->mutable_camera_pose() = link::to_msg(k.T_world_camera);
       *f->mutable_intrinsics() = link::to_msg(k.camera);
-      const bool packed = k.rgb.type() == CV_8UC3 && k.rgb.isContinuous() && k.rgb.cols == k.camera.width &&
-                          k.rgb.rows == k.camera.height;
-      auto px = packed ? link::set_frame_pixels(*f, {k.rgb.data, k.rgb.total() * 3}, k.rgb.cols, k.rgb.rows,
-                                                config_.jpeg_quality)
+      cv::Mat rgb = k.rgb;
+      std::optional<std::string> fetch_failed;
+      if (rgb.empty() && now.fetch) {
+        auto got = now.fetch(k.id);
+        if (got)
+          rgb = std::move(*got);
+        else
+          fetch_failed = got.error();
+      }
+      const bool packed = rgb.type() == CV_8UC3 && rgb.isContinuous() && rgb.cols == k.camera.width &&
+                          rgb.rows == k.camera.height;
+      auto px = packed ? link::set_frame_pixels(*f, {rgb.data, rgb.total() * 3}, rgb.cols, rgb.rows, config_.jpeg_quality)
                        : std::unexpected(std::string("not a packed RGB image of the camera's size"));
       if (!px) {
         // Not sent, and not marked sent: it is tried again with the next change.
-        ++counters_.encode_errors;
+        if (fetch_failed) {
+          ++counters_.fetch_errors;
+          counters_.last_fetch_error = fmt::format("keyframe {}: {}", k.id, *fetch_failed);
+        } else {
+          ++counters_.encode_errors;
+        }
         u.mutable_keyframes_added()->RemoveLast();
         keyframes_seen.erase(k.id);
         continue;

@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <expected>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -45,8 +46,12 @@ struct ModelContent {
     TimePoint capture_time{};
     geo::CameraIntrinsics camera;
     geo::Pose T_world_camera = geo::Pose::Identity();
-    cv::Mat rgb;   // raw (distorted) CV_8UC3; shared, never written
+    cv::Mat rgb;   // raw (distorted) CV_8UC3; shared, never written. Empty: ask `fetch`
   };
+  // The pixels of a keyframe whose `rgb` is empty (dropped from the remote's memory, kept in
+  // its keyframe store), read when the publisher first sends it; may be called on the
+  // publisher's thread while others use the store.
+  std::function<std::expected<cv::Mat, std::string>(uint32_t id)> fetch;
   uint64_t version = 0;   // the source's: unchanged means nothing changed
   std::vector<std::pair<uint32_t, geo::Vec3>> points;
   std::vector<Keyframe> keyframes;
@@ -64,6 +69,8 @@ struct ModelPublisherConfig {
 
 struct ModelPublisherCounters {
   uint64_t updates = 0, snapshots = 0, keyframes_sent = 0, encode_errors = 0;
+  uint64_t fetch_errors = 0;   // a keyframe's pixels that `fetch` could not read (not sent; tried again)
+  std::string last_fetch_error;
 };
 
 class ModelPublisher {

@@ -25,9 +25,13 @@ std::optional<double> RemoteModel::follow() {
 std::shared_ptr<const ModelContent> RemoteModel::content() {
   auto snap = recon_.snapshot();
   const uint64_t mesh_version = carving_.carver().version();
-  if (content_ && snap->version == map_version_ && mesh_version == mesh_version_) return content_;
+  // A snapshot whose keyframes lost their pixels says the same, but the old content would
+  // keep those pixels alive: it is rebuilt (under the same version: nothing to send).
+  const bool same = content_ && snap->version == map_version_ && mesh_version == mesh_version_;
+  if (same && snap->pixels_dropped == pixels_dropped_) return content_;
   auto c = std::make_shared<ModelContent>();
-  c->version = ++content_version_;
+  c->version = same ? content_->version : ++content_version_;
+  c->fetch = image_source_;
   c->points.reserve(snap->points.size());
   for (const auto& p : snap->points) c->points.emplace_back(p.id, p.X);
   for (const auto& k : snap->keyframes)
@@ -44,6 +48,7 @@ std::shared_ptr<const ModelContent> RemoteModel::content() {
   }
   map_version_ = snap->version;
   mesh_version_ = mesh_version;
+  pixels_dropped_ = snap->pixels_dropped;
   content_ = std::move(c);
   return content_;
 }

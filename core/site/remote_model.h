@@ -39,6 +39,12 @@ class RemoteModel {
     return recon_.save(path, images);
   }
 
+  // Where the pixels of keyframes the map has dropped are read (the keyframe store; set by
+  // MapKeeper before the threads start): content() hands it to the publisher.
+  void set_image_source(std::function<std::expected<cv::Mat, std::string>(uint32_t id)> source) {
+    image_source_ = std::move(source);
+  }
+
   recon::Reconstruction& reconstruction() { return recon_; }
   const carve::MapFollower& carving() const { return carving_; }
 
@@ -46,7 +52,9 @@ class RemoteModel {
   recon::Reconstruction recon_;
   carve::MapFollower carving_;
   std::shared_ptr<const ModelContent> content_;
+  std::function<std::expected<cv::Mat, std::string>(uint32_t id)> image_source_;
   uint64_t map_version_ = UINT64_MAX, mesh_version_ = UINT64_MAX, content_version_ = 0;
+  uint64_t pixels_dropped_ = 0;
 };
 
 }  // namespace pd::site

@@ -2,11 +2,13 @@
 // them (format 2), what is reported stored and what a restart gets back.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/link/frame_codec.h"
 #include "core/recon/map_file.h"
 #include "core/site/map_keeper.h"
 
@@ -96,7 +98,8 @@ TEST_F(MapKeeperTest, MovesAVersion1MapsImagesToTheStoreAndReportsThemOnceTheFil
   EXPECT_NE(alone.error().find("keyframe store"), std::string::npos) << alone.error();
   EXPECT_LT(fs::file_size(config.map_path), 2000u);   // no PNG inside any more
 
-  // A restart gets every keyframe back, images and all.
+  // A restart gets every keyframe back, images and all (read from the store, checked, and then
+  // held by the store alone: the map keeps their features and poses).
   keeper->reset();
   RemoteModel again(test_model());
   auto k2 = MapKeeper::open(config, again);
@@ -106,11 +109,16 @@ TEST_F(MapKeeperTest, MovesAVersion1MapsImagesToTheStoreAndReportsThemOnceTheFil
   const auto snap = again.reconstruction().snapshot();
   ASSERT_EQ(snap->keyframes.size(), 2u);
   const Map truth = small_map(2);
+  const auto content = again.content();
+  ASSERT_TRUE(content->fetch);
   for (const auto& k : snap->keyframes) {
     const auto* t = truth.keyframe(k.id());
     ASSERT_NE(t, nullptr);
-    EXPECT_EQ(cv::norm(k.image->rgb, t->image->rgb, cv::NORM_INF), 0) << "keyframe " << k.id();
-    EXPECT_EQ(cv::norm(k.image->grey, t->image->grey, cv::NORM_INF), 0);
+    EXPECT_TRUE(k.image->rgb.empty() && k.image->grey.empty()) << "keyframe " << k.id();
+    EXPECT_EQ(k.image->features.descriptors, t->image->features.descriptors);
+    auto rgb = content->fetch(k.id());
+    ASSERT_TRUE(rgb) << rgb.error();
+    EXPECT_EQ(cv::norm(*rgb, t->image->rgb, cv::NORM_INF), 0) << "keyframe " << k.id();
     EXPECT_EQ(k.image->capture_time, t->image->capture_time);
     EXPECT_TRUE(k.T_world_camera.isApprox(t->T_world_camera));
   }
@@ -235,6 +243,71 @@ TEST_F(MapKeeperTest, ANewMapIsWrittenEmptyBeforeAnyKeyframeGoesToTheStore) {
   ASSERT_TRUE(l2) << l2.error();
   EXPECT_TRUE(*l2);
   EXPECT_TRUE(again.reconstruction().snapshot()->keyframes.empty());
+}
+
+// The paper's main-memory tier: once durable, a keyframe's pixels leave the map, and only the
+// store's quota of decoded images stays in memory; the publisher reads a keyframe it has not
+// sent (a console that connects later) from the store, and one the store cannot read is
+// counted and left out, never sent wrong.
+TEST_F(MapKeeperTest, DurableKeyframesLeaveTheMapsMemoryAndThePublisherReadsThemFromTheStore) {
+  const size_t image_bytes = 64 * 48 * 3;
+  config.keyframe_memory_bytes = 2 * image_bytes + 100;   // two decoded images
+  ASSERT_TRUE(recon::write_map(small_map(6), config.map_path));
+  RemoteModel model(test_model());
+  auto keeper = MapKeeper::open(config, model);
+  ASSERT_TRUE(keeper) << keeper.error();
+  ASSERT_TRUE((*keeper)->load());
+  // Loaded from a file that holds its images: not durable in the store yet, so still in the map.
+  for (const auto& k : model.reconstruction().snapshot()->keyframes) EXPECT_FALSE(k.image->rgb.empty());
+  EXPECT_EQ((*keeper)->counters().pixels_dropped, 0u);
+  auto r = (*keeper)->tick(t0);
+  ASSERT_TRUE(r && *r) << (r ? r->error() : "no save");
+  EXPECT_EQ((**r).stored.size(), 6u);
+  EXPECT_EQ((*keeper)->counters().pixels_dropped, 6u);
+  EXPECT_LE((*keeper)->image_memory_bytes(), config.keyframe_memory_bytes);
+  const auto snap = model.reconstruction().snapshot();
+  for (const auto& k : snap->keyframes) {
+    EXPECT_TRUE(k.image->rgb.empty() && k.image->grey.empty()) << "keyframe " << k.id();
+    EXPECT_EQ(k.image->features.pixels.size(), 2u);
+  }
+  EXPECT_EQ(snap->pixels_dropped, 6u);
+
+  const Map truth = small_map(6);
+  auto expect_sent_as_stored = [&](const link::msg::ModelUpdate& u, std::vector<uint32_t> ids) {
+    std::vector<uint32_t> sent;
+    for (const auto& f : u.keyframes_added()) {
+      sent.push_back(f.sequence());
+      std::vector<uint8_t> px;
+      ASSERT_TRUE(link::frame_pixels(f, px));
+      const cv::Mat rgb(48, 64, CV_8UC3, px.data());
+      EXPECT_EQ(cv::norm(rgb, truth.keyframe(f.sequence())->image->rgb, cv::NORM_INF), 0) << "keyframe " << f.sequence();
+    }
+    std::sort(sent.begin(), sent.end());
+    EXPECT_EQ(sent, ids);
+  };
+  ModelPublisherConfig pc;
+  pc.jpeg_quality = 0;   // raw: the pixels arrive exactly
+  pc.keyframes_per_update = 10;
+  const auto content = model.content();
+  for (const auto& k : content->keyframes) EXPECT_TRUE(k.rgb.empty());
+  ModelPublisher first(pc);
+  auto u = first.update(*content);
+  ASSERT_TRUE(u);
+  expect_sent_as_stored(*u, {1, 2, 3, 4, 5, 6});
+  EXPECT_EQ(first.counters().fetch_errors, 0u);
+  EXPECT_LE((*keeper)->image_memory_bytes(), config.keyframe_memory_bytes);
+
+  // Keyframe 1's file gone from under the store (and not among the two it holds decoded).
+  fs::remove(fs::path(config.keyframes()) / "kf-00000001.pdkf");
+  (void)content->fetch(6);
+  (void)content->fetch(5);
+  ModelPublisher later(pc);
+  auto v = later.update(*model.content());
+  ASSERT_TRUE(v);
+  expect_sent_as_stored(*v, {2, 3, 4, 5, 6});
+  EXPECT_EQ(later.counters().fetch_errors, 1u);
+  EXPECT_NE(later.counters().last_fetch_error.find("keyframe 1"), std::string::npos) << later.counters().last_fetch_error;
+  EXPECT_EQ(later.counters().encode_errors, 0u);
 }
 
 TEST(MapKeeperConfig, ChecksNameWhatIsWrong) {

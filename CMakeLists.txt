@@ -17,6 +17,25 @@ endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+# Sanitizer builds (scripts/sanitize.sh asan|tsan, docs/testing.md): PD_SANITIZE is the
+# -fsanitize= list, e.g. address,undefined or thread. UBSan's findings abort, so they fail
+# the test. The code sees PD_SANITIZE defined (no target_clones under it: TSan dies on an
+# IFUNC resolver, which runs before TSan has started). Leaves out the benchmarks and the
+# kernel-VM tests' binaries (tests/CMakeLists.txt).
+set(PD_SANITIZE "" CACHE STRING "sanitizers to build with (-fsanitize=), e.g. address,undefined or thread; empty: none")
+set(PD_NO_SANITIZE "" CACHE STRING "checks PD_SANITIZE leaves out (-fno-sanitize=), e.g. vptr,alignment,null")
+if(PD_SANITIZE)
+  add_compile_options(-fsanitize=${PD_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${PD_SANITIZE})
+  if(PD_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+  if(PD_NO_SANITIZE)
+    add_compile_options(-fno-sanitize=${PD_NO_SANITIZE})
+  endif()
+  add_compile_definitions(PD_SANITIZE)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(Protobuf REQUIRED)

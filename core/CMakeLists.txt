@@ -48,7 +48,18 @@ find_package(CGAL REQUIRED)
 add_library(pd_carve STATIC carve/carver.cpp)
 # Its walks' plane tests are most of a keyframe's carving time; -O3 runs them in about 10%
 # fewer instructions.
-set_source_files_properties(carve/carver.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")
+# Not in a sanitizer build, which keeps its -O1 (a fraction of -O3's compile time).
+if(NOT PD_SANITIZE)
+  set_source_files_properties(carve/carver.cpp PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")
+elseif(PD_SANITIZE MATCHES "undefined")
+  # CGAL 5.5's segment traverser negates orientations it has not computed yet (its own comment
+  # says so, Triangulation_segment_traverser_3_impl.h:518; the traverser was reworked for CGAL
+  # 6): UBSan's enum and signed-overflow checks fire inside CGAL's headers. Recoverable in this
+  # file alone, so that tests/sanitizers/ubsan.supp can name those headers; any other finding
+  # still halts the test (UBSAN_OPTIONS=halt_on_error=1).
+  set_source_files_properties(carve/carver.cpp PROPERTIES COMPILE_OPTIONS
+    "-fsanitize-recover=enum,signed-integer-overflow")
+endif()
 target_link_libraries(pd_carve PUBLIC Eigen3::Eigen fmt::fmt PRIVATE CGAL::CGAL)
 target_include_directories(pd_carve PUBLIC ${PROJECT_SOURCE_DIR})
 

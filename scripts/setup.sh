@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One-stop set-up on a fresh Debian 12 machine (as root, or a user with sudo):
 #   scripts/setup.sh sim    install packages, build, run pd-sim with its defaults (writes pd-sim-out/)
-#   scripts/setup.sh test   install packages, build, run every test (CI runs this)
+#   scripts/setup.sh test   install packages, build, run every test, then the sanitizer stages
+#                           (scripts/sanitize.sh asan, then tsan) (CI runs this)
 #   scripts/setup.sh window install packages, build, open the operator's window on the mock rig
 #                           (pd-remote and pd-console --window; needs a desktop: DISPLAY set)
 #   scripts/setup.sh deps   install packages only
@@ -55,6 +56,9 @@ case "${1:-}" in
     install_deps
     build
     ctest --test-dir build --output-on-failure -j "${PD_JOBS:-2}"
+    # The sanitizer stages, each in its own build folder (build-asan, build-tsan; docs/testing.md).
+    bash scripts/sanitize.sh asan
+    bash scripts/sanitize.sh tsan
     ;;
   window)
     if [[ -z "${DISPLAY:-}" && -z "${WAYLAND_DISPLAY:-}" ]]; then

@@ -128,6 +128,9 @@ add_test(NAME pd_diag_cli_unknown_tool COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARG
 add_test(NAME pd_diag_cli_unknown_flag COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:pd-diag>
   -DARGS=can\;decode\;--xml -DEXPECT_RC=2 -DEXPECT_TEXT=--xml -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 
+# Not in a sanitizer build (PD_SANITIZE): the benchmarks, and the kernel-VM tests' binaries,
+# which run in the QEMU guest without the sanitizers' runtimes (docs/testing.md).
+if(NOT PD_SANITIZE)
 add_subdirectory(bench)
 
 # The real SocketCAN, hidapi and V4L2 backends against a real kernel: Debian's, in a QEMU
@@ -170,6 +173,7 @@ add_test(NAME kernel_vm_reports_a_failing_guest_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kernel/run_vm.sh ${CMAKE_BINARY_DIR} 120
     $<TARGET_FILE:kernel_harness_canary_test>)
 set_tests_properties(kernel_vm_reports_a_failing_guest_test PROPERTIES WILL_FAIL TRUE TIMEOUT 300 COST 4000)
+endif()
 
 # libFuzzer targets for every input that crosses a trust boundary, built with clang (Debian's
 # clang-19) and run for a bounded time each: the frame, candump and error-frame decoders, the
@@ -190,9 +194,15 @@ pd_test(map_keeper_test unit/map_keeper_test.cpp)
 add_executable(map_check support/map_check.cpp)
 target_link_libraries(map_check PRIVATE pd_recon pd_store)
 # pd-remote killed at 50 random moments while it stores keyframes: none reported stored is lost.
+# 10 in a sanitizer build, where each takes three times as long (the 50 run in the plain one).
+if(PD_SANITIZE)
+  set(PD_REMOTE_KILLS 10)
+else()
+  set(PD_REMOTE_KILLS 50)
+endif()
 add_test(NAME remote_kill_loses_no_stored_keyframe
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/remote_kill_test.py ${CMAKE_BINARY_DIR}/bin
-    $<TARGET_FILE:map_check> ${CMAKE_BINARY_DIR}/remote-kill-test --kills 50)
+    $<TARGET_FILE:map_check> ${CMAKE_BINARY_DIR}/remote-kill-test --kills ${PD_REMOTE_KILLS})
 set_tests_properties(remote_kill_loses_no_stored_keyframe PROPERTIES TIMEOUT 900 COST 3000)
 # The mock camera along the standard motion, for the reconstruction's test and bench.
 add_library(pd_test_motion_camera STATIC support/standard_motion_camera.cpp)

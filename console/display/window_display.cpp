@@ -6,6 +6,8 @@
 #include <imgui.h>
 #include <backends/imgui_impl_glfw.h>
 
+#include "core/render/egl_context.h"
+
 namespace pd::display {
 
 namespace {
@@ -38,6 +40,7 @@ std::expected<std::unique_ptr<WindowDisplay>, std::string> WindowDisplay::open(c
   if (!d->window_)
     return std::unexpected(fmt::format("could not open a {}x{} window with OpenGL ES 3 through EGL: {}", w, h,
                                        g_glfw_error));
+  render::pin_gl_drivers();   // sanitizer builds: see there
   glfwSetWindowUserPointer(d->window_, d.get());
   glfwSetKeyCallback(d->window_, key_callback);   // before ImGui's, which chains to it
   glfwMakeContextCurrent(d->window_);

@@ -102,10 +102,15 @@ std::expected<void, std::string> PlaneWarp::warp(const cv::Mat& src, const geo::
 namespace {
 
 // out = clamp(a + (b - a) * f, lo, hi), element-wise. Built for AVX2 too, picked at run time
-// where the CPU has it (twice the lanes of the SSE2 baseline).
-__attribute__((target_clones("avx2", "default"))) void blend_rows(const float* __restrict a,
-                                                                   const float* __restrict b, float f, float lo,
-                                                                   float hi, int n, float* __restrict out) {
+// where the CPU has it (twice the lanes of the SSE2 baseline). Not under the sanitizers: the
+// clones' IFUNC resolver runs before ThreadSanitizer has started, which kills the program.
+#ifdef PD_SANITIZE
+#define PD_BLEND_CLONES
+#else
+#define PD_BLEND_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+PD_BLEND_CLONES void blend_rows(const float* __restrict a, const float* __restrict b, float f, float lo, float hi,
+                                int n, float* __restrict out) {
   for (int x = 0; x < n; ++x) {
     const float v = a[x] + (b[x] - a[x]) * f;
     out[x] = v < lo ? lo : (v > hi ? hi : v);

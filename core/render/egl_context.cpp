@@ -9,6 +9,14 @@
 
 #include <fmt/format.h>
 
+#ifdef PD_SANITIZE
+#include <dlfcn.h>
+#include <link.h>
+
+#include <string>
+#include <string_view>
+#endif
+
 namespace pd::render {
 namespace {
 
@@ -50,6 +58,22 @@ std::vector<Candidate> candidate_displays() {
 
 }  // namespace
 
+// Mesa 22.3's swrast_dri.so leaves two 56-byte nodes at teardown; pinned (RTLD_NODELETE), the
+// driver stays mapped after eglTerminate and its globals still point at them.
+void pin_gl_drivers() {
+#ifdef PD_SANITIZE
+  std::vector<std::string> drivers;
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, size_t, void* out) {
+        const std::string_view name = info->dlpi_name ? info->dlpi_name : "";
+        if (name.ends_with("_dri.so")) static_cast<std::vector<std::string>*>(out)->emplace_back(name);
+        return 0;
+      },
+      &drivers);
+  for (const auto& d : drivers) (void)dlopen(d.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+#endif
+}
+
 std::expected<std::unique_ptr<EglContext>, std::string> EglContext::create_headless() {
   std::string tried;
   for (const auto& c : candidate_displays()) {
@@ -58,6 +82,7 @@ std::expected<std::unique_ptr<EglContext>, std::string> EglContext::create_headl
       tried += fmt::format(" {}: eglInitialize failed (0x{:X});", c.platform, eglGetError());
       continue;
     }
+    pin_gl_drivers();
     if (!has_extension(eglQueryString(c.display, EGL_EXTENSIONS), "EGL_KHR_surfaceless_context")) {
       tried += fmt::format(" {}: no EGL_KHR_surfaceless_context;", c.platform);
       eglTerminate(c.display);

@@ -8,6 +8,12 @@
 
 namespace pd::render {
 
+// Sanitizer builds (PD_SANITIZE) only, a no-op otherwise; call once a display is initialised:
+// keeps Mesa's driver (*_dri.so) loaded past eglTerminate. Unloaded, its teardown leaves two
+// list nodes that only its own globals pointed at, and LeakSanitizer reports them in every
+// process that drew, with a stack it can no longer name, which no suppression could match.
+void pin_gl_drivers();
+
 class EglContext {
  public:
   static std::expected<std::unique_ptr<EglContext>, std::string> create_headless();

@@ -16,6 +16,7 @@
 #include "console/display/timewarp.h"
 #include "console/display/window_display.h"
 #include "tests/support/child_process.h"
+#include "tests/support/sanitizer_pace.h"
 
 namespace {
 
@@ -248,8 +249,8 @@ TEST_F(ConsoleWindow, HeadlessWritesTheViewsAsAnMp4) {
   // In real time at 10 a second, from the first view (after the first frame came) to the end
   // of the 4 s: a late view is repeated, views drawn back to back to catch up are not all kept.
   EXPECT_LE(frames, 4 * 10 + 1) << "more frames than 4 s at 10 a second";
-  EXPECT_GT(frames, 20);
-  EXPECT_GT(m["frames"].get<int>(), 20);
+  EXPECT_GT(frames, pd::test::at_pace(20));
+  EXPECT_GT(m["frames"].get<int>(), pd::test::at_pace(20));
 }
 
 // The late latch's re-projection as the window's shader draws it, against OpenCV's warp of

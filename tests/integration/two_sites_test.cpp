@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/support/child_process.h"
+#include "tests/support/sanitizer_pace.h"
 #include "tests/support/tcp_proxy.h"
 
 namespace {
@@ -261,7 +262,7 @@ TEST_F(TwoSites, AFiveSecondOutageHoldsTheArmAndBothSidesComeBack) {
   EXPECT_GT(commands_after, commands_before + 100) << "commands flow again after the outage";
   const auto c = nlohmann::json::parse(read_file(dir / "console" / "metrics.json"));
   EXPECT_EQ(c["link"]["losses"].get<int>(), 1);
-  EXPECT_GT(c["link"]["views_while_lost"].get<int>(), 20) << "views went on, showing the last frame";
+  EXPECT_GE(c["link"]["views_while_lost"].get<int>(), pd::test::at_pace(21)) << "views went on, showing the last frame";
   EXPECT_EQ(c["link"]["state"], "up");
   EXPECT_EQ(c["link"]["duplicates"].get<int>(), 0);
   // The model resynced after the outage: a snapshot on each connection, nothing refused.
@@ -310,7 +311,7 @@ TEST_F(TwoSites, ARemoteKilledAndRestartedReloadsItsMapAndGetsItsConsoleBack) {
   EXPECT_NE(read_file(dir / "remote2.log").find("link up"), std::string::npos);
   const auto c = nlohmann::json::parse(read_file(dir / "console" / "metrics.json"));
   EXPECT_EQ(c["link"]["state"], "up");
-  EXPECT_GT(c["counters"]["operator.frames_received"].get<double>(), 200) << "frames from both remotes";
+  EXPECT_GT(c["counters"]["operator.frames_received"].get<double>(), pd::test::at_pace(200)) << "frames from both remotes";
   // The restarted remote's model reached the console as a snapshot, its reloaded keyframes in it.
   EXPECT_GE(c["model"]["snapshots"].get<int>(), 2) << "one from each remote";
   EXPECT_GE(c["model"]["keyframes"].get<int>(), loaded);

@@ -105,6 +105,22 @@ trace_that_cannot_be_written)
   grep -q "pd-remote: --trace: /dev/full is incomplete: [0-9]* of [0-9]* lines not written" remote.log \
     || fail "no closing line says the trace is incomplete: $(cat remote.log)"
   ! grep -q "terminate called\|internal error" remote.log || fail "pd-remote died of its trace: $(cat remote.log)"
+  # A named pipe: pd-remote never waits on it. With no reader it does not start (rather than
+  # block in open); with a reader that stops reading, the lines that do not fit are dropped
+  # and counted, and the run ends on time.
+  mkfifo trace.fifo
+  expect_prog_rc 2 "--trace: trace.fifo: a pipe with no reader: start its reader first" \
+    "$remote" --key keys/remote.key --allow keys/console.pub --listen 'tcp://127.0.0.1:*' --trace trace.fifo --duration 1
+  exec 3<>trace.fifo   # holds the pipe open (Linux opens a FIFO read-write at once) and reads nothing
+  start=$SECONDS
+  LP_NUM_THREADS=0 timeout 60 "$remote" --key keys/remote.key --allow keys/console.pub --listen 'tcp://127.0.0.1:*' \
+    --trace trace.fifo --duration 5 2>fifo.log
+  rc=$?
+  exec 3>&-
+  [[ $rc -eq 1 ]] || fail "pd-remote --trace to a pipe nobody reads exited $rc, expected 1: $(cat fifo.log)"
+  (( SECONDS - start < 25 )) || fail "pd-remote waited on its trace's pipe: $((SECONDS - start)) s for a 5 s run"
+  grep -q "pd-remote: --trace: trace.fifo is incomplete: [0-9]* of [0-9]* lines not written (a pipe whose reader is not keeping up" fifo.log \
+    || fail "the closing line does not say the pipe's reader fell behind: $(cat fifo.log)"
   ;;
 hid_outputs_and_configs_that_are_folders)
   mkdir adir

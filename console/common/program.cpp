@@ -69,7 +69,12 @@ uint64_t unwritten_lines() noexcept { return g_unwritten.load(); }
 void ignore_sigpipe() noexcept { std::signal(SIGPIPE, SIG_IGN); }
 
 std::expected<std::unique_ptr<LineLog>, std::string> LineLog::open(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  // Never waits: not to open a pipe before its reader has (ENXIO instead of blocking), nor on
+  // a write the reader is not keeping up with (EAGAIN: those lines are counted lost). O_NONBLOCK
+  // changes nothing for a regular file.
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NONBLOCK, 0644);
+  if (fd < 0 && errno == ENXIO)
+    return std::unexpected(fmt::format("{}: a pipe with no reader: start its reader first (a log never waits for one)", path));
   if (fd < 0) return std::unexpected(fmt::format("{}: cannot open for writing: {}", path, std::strerror(errno)));
   return std::unique_ptr<LineLog>(new LineLog(fd, path));
 }
@@ -94,7 +99,10 @@ void LineLog::write_out() {
     const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
-      const std::string why = n < 0 ? std::strerror(errno) : "the write took nothing";
+      const std::string why = n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)
+                                  ? "a pipe whose reader is not keeping up (lines dropped, never waited for)"
+                              : n < 0 ? std::strerror(errno)
+                                      : "the write took nothing";
       // The line cut short counts as lost with those after it: it is not whole in the file.
       const auto rest = std::string_view(buffer_).substr(done);
       lost_ += static_cast<uint64_t>(std::count(rest.begin(), rest.end(), '\n'));

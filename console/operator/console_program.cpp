@@ -330,6 +330,7 @@ std::expected<void, std::string> ConsoleProgram::State::run_views() {
   if (!pipeline) return std::unexpected(pipeline.error());
   predict::Views views;
   bool was_up = true, op_anchored_reported = false;
+  TimePoint up_since = start;   // the link's last (re)connection: the remote has 2 s from it to say where the arm is
   cv::Mat truth;
   predict::Mode last_mode = predict::Mode::Delayed;
   const Duration period = from_seconds(1.0 / o.display_hz);
@@ -364,7 +365,18 @@ std::expected<void, std::string> ConsoleProgram::State::run_views() {
       up = op->link_up();
     }
     (*pipeline)->note_frames(arrived);
-    if (up && !op_anchored_reported && clock.now() - start > std::chrono::seconds(2)) {
+    if (up != was_up) {
+      const auto s = link->status();
+      say(stderr, "pd-console: link {}{}{}\n", up ? "back" : "lost", s.error.empty() || up ? "" : ": ",
+          up ? "" : s.error);
+      if (!up) ++link_losses;
+      if (up) {   // a new connection: teleop anchors again on the arm's first report after it
+        up_since = clock.now();
+        op_anchored_reported = false;
+      }
+      was_up = up;
+    }
+    if (up && !op_anchored_reported && clock.now() - up_since > std::chrono::seconds(2)) {
       bool anchored;
       {
         std::lock_guard lock(op_mutex);
@@ -375,13 +387,6 @@ std::expected<void, std::string> ConsoleProgram::State::run_views() {
             "see pd-remote's log); no command is sent until it does\n");
         op_anchored_reported = true;
       }
-    }
-    if (up != was_up) {
-      const auto s = link->status();
-      say(stderr, "pd-console: link {}{}{}\n", up ? "back" : "lost", s.error.empty() || up ? "" : ": ",
-          up ? "" : s.error);
-      if (!up) ++link_losses;
-      was_up = up;
     }
     if (!up) ++views_link_lost;
     if (!newest) continue;

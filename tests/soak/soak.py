@@ -464,7 +464,11 @@ class Soak:
             name = f"fault {f['id']} ({kind} at {f['t0']:.0f} s)"
             if kind.startswith("flap") and f["console_lost"] is None:
                 p.append("the console never said `link lost`: the cut did not reach it")
-            if f["remote_lost"] is None:
+            # An outage nobody injected that only the console saw (a short drop on its side, which
+            # pd-remote's heartbeat never timed out on): already a failure as such; pd-remote had no
+            # link to lose or get back.
+            remote_unaware = kind == "unplanned" and f["remote_lost"] is None
+            if f["remote_lost"] is None and not remote_unaware:
                 p.append("pd-remote never said `link lost`")
             if f["console_back"] is None:
                 p.append(f"the console did not {'connect after its restart' if kind == 'kill' else 'come back'} "
@@ -472,7 +476,9 @@ class Soak:
             elif t1 is not None and f["console_back"] - t1 > a.reconnect_bound:
                 p.append(f"the console came back {f['console_back'] - t1:.1f} s after the fault ended "
                          f"(bound {a.reconnect_bound:g} s)")
-            if f["remote_up"] is None:
+            if remote_unaware:
+                pass   # the arm's motion while the link is up is watched on its own (arm_watch)
+            elif f["remote_up"] is None:
                 p.append(f"pd-remote did not see the link up again within {a.reconnect_bound:g} s")
             elif f["commands_resumed"] is None:
                 p.append(f"no commands reached pd-remote within {a.resume_bound:g} s of the link coming up")
@@ -610,10 +616,10 @@ class Soak:
             if RE_CONSOLE_BENIGN.search(line):
                 return
             if "has not said where the arm is" in line:
-                # pd-console says it once, at its first view more than 2 s after it started on which it is
-                # linked but not yet anchored: that includes the first view after a reconnection, before
-                # the new link's first arm state can have come. A real fault only if commands then never
-                # resume, which the fault's own check catches; elsewhere it fails.
+                # pd-console says it once a connection, when it has been linked for 2 s and is not yet
+                # anchored. Within a fault's recovery (the remote restarting its arm state) it is noted: a
+                # real fault only if commands then never resume, which the fault's own check catches;
+                # elsewhere it fails.
                 recent = [f for f in self.faults if f["t1"] is not None and 0 <= t - f["t1"] <= self.a.reconnect_bound]
                 if recent:
                     self.note(f"pd-console life {self.life} at {t:.0f} s, {t - recent[-1]['t1']:.1f} s after fault "

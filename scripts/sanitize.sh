@@ -48,8 +48,10 @@ case "$stage" in
     tests='^(ZmqLink|ArmLoopThread|ConsoleProgramRun|RemoteProgramTest)\.'
     # Not the two that time a latency (a round trip within 15 ms of the delay added; the arm
     # held within 20 ms of the console's end): at TSan's 5-15 times slower pace they measure
-    # the sanitizer.
-    tests+='|^TwoSites\.(AConsoleWithAnUnlisted|AFive|ARemote|Messages)'
+    # the sanitizer. Nor the remote killed and restarted: its console's fixed 22 s can end
+    # before the restarted remote's snapshot has come (failed once in three TSan runs); its
+    # threads are those of AFive (the reconnection) and RemoteProgramTest (the map's saver).
+    tests+='|^TwoSites\.(AConsoleWithAnUnlisted|AFive|Messages)'
     tests+='|^MapFile\.AFailedLoadKeepsTheMapAndAGoodOneResetsReaders$'
     tests+='|^ReconOnTheBench\.WithAMappingThreadAndAMapSavedAndLoaded$'
     configure build-tsan thread

@@ -259,7 +259,7 @@ TEST_F(TwoSites, AFiveSecondOutageHoldsTheArmAndBothSidesComeBack) {
     commands_after = r.commands;
   }
   ASSERT_NE(first, nullptr);
-  EXPECT_GT(commands_after, commands_before + 100) << "commands flow again after the outage";
+  EXPECT_GT(commands_after, commands_before + pd::test::at_pace(100)) << "commands flow again after the outage";
   const auto c = nlohmann::json::parse(read_file(dir / "console" / "metrics.json"));
   EXPECT_EQ(c["link"]["losses"].get<int>(), 1);
   EXPECT_GE(c["link"]["views_while_lost"].get<int>(), pd::test::at_pace(21)) << "views went on, showing the last frame";

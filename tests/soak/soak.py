@@ -35,7 +35,7 @@ CLK_TCK = os.sysconf("SC_CLK_TCK")
 RE_REMOTE_STATUS = re.compile(
     r"pd-remote: (\d+) commands, (\d+) frames sent, (\d+) holds, link (\w+) \(sent (\d+), dropped video (\d+), "
     r"refused keys (\d+)\)(?:; model v(\d+): (\d+) points, (\d+) keyframes, (\d+) facets, (\d+) updates sent, "
-    r"(\d+) map saves)?(.*)$")
+    r"(\d+) map saves(?:, (\d+) MiB of keyframe images in memory)?)?(.*)$")
 RE_REMOTE_LINK = re.compile(r"pd-remote: link (up|lost|connecting|handshaking|refused)(?:: (.*))?$")
 RE_REMOTE_BENIGN = re.compile(r"pd-remote: (listening on |map saved to |loaded |done: )")
 RE_REMOTE_FATAL = re.compile(r"internal error|the arm faulted|the arm did not start|saving the map:|"
@@ -534,8 +534,10 @@ class Soak:
                 if g[7] is not None:
                     st.update(model_version=int(g[7]), points=int(g[8]), keyframes=int(g[9]), facets=int(g[10]),
                               model_updates=int(g[11]), map_saves=int(g[12]))
-                if g[13] and g[13].strip():
-                    self.reported(f"pd-remote at {t:.0f} s: {g[13].strip('; ')}")
+                if g[13] is not None:
+                    st["keyframe_image_mib"] = int(g[13])
+                if g[14] and g[14].strip():
+                    self.reported(f"pd-remote at {t:.0f} s: {g[14].strip('; ')}")
                 if st["refused_keys"]:
                     self.reported(f"pd-remote refused {st['refused_keys']} keys (only the soak's console connects)")
                 self.status = st
